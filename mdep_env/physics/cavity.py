@@ -306,9 +306,9 @@ class Simulator:
             self._pc_g = np.zeros((pcap, 4))
             self._pc_t = np.zeros((pcap, 4))
             self._pc_n = np.zeros(pcap, dtype=np.int64)
-            self._pc_X = np.zeros((pcap, 4, ncap))
-            self._pc_Y = np.zeros((pcap, 4, ncap))
-            self._pc_W = np.zeros((pcap, 4, ncap))
+            self._pc_X = np.zeros((pcap, ncap, 4))
+            self._pc_Y = np.zeros((pcap, ncap, 4))
+            self._pc_W = np.zeros((pcap, ncap, 4))
             self._pc_cum = np.zeros(pcap)
             self._pc_E = np.zeros(pcap)
             self._fr_g = np.zeros(256)
@@ -452,7 +452,7 @@ class Simulator:
     def _grow_components(self) -> None:
         for name in ("_pc_X", "_pc_Y", "_pc_W"):
             a = getattr(self, name)
-            setattr(self, name, np.concatenate([a, np.zeros_like(a)], axis=2))
+            setattr(self, name, np.concatenate([a, np.zeros_like(a)], axis=1))
         self._smp = np.concatenate([self._smp, np.zeros_like(self._smp)], axis=2)
         if RECORD_LEVELS[self.record] > 1:
             self._rec_c = np.concatenate([self._rec_c, np.zeros_like(self._rec_c)], axis=1)

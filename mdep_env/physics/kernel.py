@@ -241,9 +241,9 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
             W = par[P_WL]
         else:
             m = i - 1
-            X = wts[0] * pc_X[j, 0, m] + wts[1] * pc_X[j, 1, m] + wts[2] * pc_X[j, 2, m] + wts[3] * pc_X[j, 3, m]
-            Y = wts[0] * pc_Y[j, 0, m] + wts[1] * pc_Y[j, 1, m] + wts[2] * pc_Y[j, 2, m] + wts[3] * pc_Y[j, 3, m]
-            W = wts[0] * pc_W[j, 0, m] + wts[1] * pc_W[j, 1, m] + wts[2] * pc_W[j, 2, m] + wts[3] * pc_W[j, 3, m]
+            X = wts[0] * pc_X[j, m, 0] + wts[1] * pc_X[j, m, 1] + wts[2] * pc_X[j, m, 2] + wts[3] * pc_X[j, m, 3]
+            Y = wts[0] * pc_Y[j, m, 0] + wts[1] * pc_Y[j, m, 1] + wts[2] * pc_Y[j, m, 2] + wts[3] * pc_Y[j, m, 3]
+            W = wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
             if X < 0.0:
                 X = 0.0
             if Y < 0.0:
@@ -299,7 +299,7 @@ def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
         return -1.0
     wts = np.zeros(4)
     lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g, wts)
-    return wts[0] * pc_W[j, 0, m] + wts[1] * pc_W[j, 1, m] + wts[2] * pc_W[j, 2, m] + wts[3] * pc_W[j, 3, m]
+    return wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
 
 
 @numba.njit(cache=True)
@@ -367,7 +367,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     (the caller enlarges it and calls again: the state is consistent at a node),
     or ``ST_FAIL`` (step size underflow or beta -> 1).
     """
-    ncap = pc_X.shape[2]
+    ncap = pc_X.shape[1]
     pcap = pc_g.shape[0]
     fcap = fr_g.shape[0]
     rcap = rec.shape[0]
@@ -687,9 +687,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 if i < keep:
                     e_keep += e
                     for s in range(4):
-                        pc_X[npc, s, i] = smp[0, s, i]
-                        pc_Y[npc, s, i] = smp[1, s, i]
-                        pc_W[npc, s, i] = smp[2, s, i]
+                        pc_X[npc, i, s] = smp[0, s, i]
+                        pc_Y[npc, i, s] = smp[1, s, i]
+                        pc_W[npc, i, s] = smp[2, s, i]
                 else:
                     e_drop += e
         else:
@@ -831,7 +831,7 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
             cum_a = pc_cum[jj]
             for i in range(n):
                 for s in range(4):
-                    vals[s] = pc_X[jj, s, i]
+                    vals[s] = pc_X[jj, i, s]
                 cum_a += piece_integral(pc_g[jj], vals, g0, v_a)
         lo = max(g0, v_a)
         hi = min(g3, v_b)
@@ -839,7 +839,7 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
             continue
         for i in range(n):
             for s in range(4):
-                vals[s] = pc_X[jj, s, i]
+                vals[s] = pc_X[jj, i, s]
             arr += piece_integral(pc_g[jj], vals, lo, hi)
         for m in range(5):
             x = lo + GL_X[m] * (hi - lo)
@@ -848,8 +848,8 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
             sc = max(ctrl[2, ci], 1e-300)
             acc = 0.0
             for i in range(n):
-                Y = wts[0] * pc_Y[jj, 0, i] + wts[1] * pc_Y[jj, 1, i] + wts[2] * pc_Y[jj, 2, i] + wts[3] * pc_Y[jj, 3, i]
-                W = wts[0] * pc_W[jj, 0, i] + wts[1] * pc_W[jj, 1, i] + wts[2] * pc_W[jj, 2, i] + wts[3] * pc_W[jj, 3, i]
+                Y = wts[0] * pc_Y[jj, i, 0] + wts[1] * pc_Y[jj, i, 1] + wts[2] * pc_Y[jj, i, 2] + wts[3] * pc_Y[jj, i, 3]
+                W = wts[0] * pc_W[jj, i, 0] + wts[1] * pc_W[jj, i, 1] + wts[2] * pc_W[jj, i, 2] + wts[3] * pc_W[jj, i, 3]
                 if Y > 0.0:
                     acc += b * mirror_ra(gk, gp, gtab, W / sc)[0] * Y
             dep += GL_W[m] * acc * (hi - lo)
