@@ -9,8 +9,13 @@ Prints:
   (through ``gymnasium.make``, i.e. with its wrappers), wall and CPU time, and the
   share of the time spent inside the simulator (its compiled kernel, and all
   Simulator calls);
-* async vector env (``gymnasium.make_vec``, 2 workers): env steps per second and
-  the ratio to the single-process figure (bar: >= 1.7);
+* MDEPVectorEnv (``gymnasium.make_vec("MDEP-v0", num_envs=N)``, 2 workers: the main
+  process and one worker process) for each N of ``--num-envs``: env steps per second
+  and the ratio to the same N sub-envs stepped in one process with the same seeds and
+  actions (bar: >= 1.7), in alternating rounds; the median ratio of the rounds is
+  printed with its range;
+* Gymnasium's AsyncVectorEnv (``vectorization_mode="async"``, one process per env)
+  and SyncVectorEnv, for comparison;
 * memory: RSS at the start and end of 10,000 episodes (each cut after
   ``--episode-steps`` steps so the run stays short; every episode goes through
   a full reset of the env and the simulator).
@@ -192,6 +197,60 @@ def vector(env_id: str, steps: int, workers: int, mode: str, kwargs: dict) -> tu
     return sps, proj
 
 
+def _one_process(envs: list, batches: np.ndarray, seed: int) -> float:
+    """Env steps per second of ``envs`` stepped in this process, as a vector env with NextStep autoreset would."""
+    for i, e in enumerate(envs):
+        e.reset(seed=seed + i)
+    ended = [False] * len(envs)
+    t0 = time.perf_counter()
+    for batch in batches:
+        for i, e in enumerate(envs):
+            if ended[i]:
+                e.reset()
+                ended[i] = False
+            else:
+                _, _, term, trunc, _ = e.step(batch[i])
+                ended[i] = term or trunc
+    return batches.shape[0] * len(envs) / (time.perf_counter() - t0)
+
+
+def mdep_vector(env_id: str, steps: int, workers: int, num_envs: list[int], rounds: int) -> None:
+    """MDEPVectorEnv against the same sub-envs, seeds and actions stepped in one process.
+
+    Rounds alternate (one process, vector env, one process, ...); each round resets both
+    with the same seeds and plays the same action batches, so both do the same physics
+    (the cost of a step varies ~10x along a launch and ~2x between launches: comparing
+    different episodes would measure the episodes, not the vector env).
+    """
+    import gymnasium as gym
+
+    for n in num_envs:
+        envs = [gym.make(env_id) for _ in range(n)]
+        dim = envs[0].action_space.shape[0]
+        n_vec = max(1, steps // n)
+        venv = gym.make_vec(env_id, num_envs=n, num_workers=workers)
+        ratios, rates, singles = [], [], []
+        for r in range(rounds):
+            batches = _actions(n_vec * n, dim, seed=100 + r).reshape(n_vec, n, dim)
+            s1 = _one_process(envs, batches, seed=1000 * r)
+            venv.reset(seed=1000 * r)
+            t0 = time.perf_counter()
+            for batch in batches:
+                venv.step(batch)
+            v = n_vec * n / (time.perf_counter() - t0)
+            singles.append(s1)
+            rates.append(v)
+            ratios.append(v / s1)
+        venv.close()
+        for e in envs:
+            e.close()
+        print(
+            f"MDEPVectorEnv, {n} envs on {workers} workers: {np.median(rates):8.0f} env steps/s; the same "
+            f"{n} envs in one process {np.median(singles):6.0f}; ratio {np.median(ratios):.2f} "
+            f"(median of {rounds} rounds of {n_vec * n} steps; range {min(ratios):.2f}-{max(ratios):.2f})"
+        )
+
+
 def async_without_info(env_id: str, steps: int, workers: int) -> float:
     """Env steps per second of AsyncVectorEnv when every info dict is dropped: the IPC floor."""
     import gymnasium as gym
@@ -257,7 +316,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=10000)
     p.add_argument("--episode-steps", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--only", default="single,async,memory", help="comma list of: single, sync, async, async_noinfo, memory")
+    p.add_argument("--num-envs", default="2,8,16", help="comma list of MDEPVectorEnv sizes")
+    p.add_argument("--rounds", type=int, default=3, help="alternating single/vector rounds per size")
+    p.add_argument(
+        "--only",
+        default="single,mdep,async,memory",
+        help="comma list of: single, mdep, sync, async, async_noinfo, memory",
+    )
     p.add_argument("--ledger-every-step", action="store_true", help="also time info_ledger='step'")
     p.add_argument(
         "--fixed-focus", action="store_true", help="also time MDEP-v0 with the focus fixed at optimum"
@@ -274,6 +339,9 @@ def main(argv: list[str] | None = None) -> int:
             single(args.env, args.steps, {"fixed": {"focus_ratio": 1.0}})
         if args.ledger_every_step:
             single(args.env, args.steps, {"info_ledger": "step"})
+    if "mdep" in parts:
+        sizes = [int(x) for x in args.num_envs.split(",")]
+        mdep_vector(args.env, max(args.steps // 2, 2000), args.workers, sizes, args.rounds)
     for mode in ("sync", "async"):
         if mode in parts:
             v, proj = vector(args.env, args.steps, args.workers, mode, {})

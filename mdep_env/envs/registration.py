@@ -6,13 +6,16 @@ Gymnasium 1.x has no plugin auto-registration: ``import mdep_env`` calls
 SubprocVecEnv workers). Importing this module registers as well, so
 ``"mdep_env.envs.registration:MDEP-v0"`` works without the package hook.
 
-The entry point is a string: registering imports only Gymnasium, not the
-simulator.
+The entry points are strings: registering imports only Gymnasium, not the
+simulator. Each id also names :class:`~mdep_env.envs.vector.MDEPVectorEnv` as its
+``vector_entry_point``, so ``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds
+it (``vectorization_mode="sync"`` or ``"async"`` gives Gymnasium's own).
 """
 
 from __future__ import annotations
 
 ENTRY_POINT = "mdep_env.envs.mdep:MDEPEnv"
+VECTOR_ENTRY_POINT = "mdep_env.envs.vector:MDEPVectorEnv"
 
 ENV_IDS: dict[str, dict[str, object]] = {
     "MDEP-v0": {"scenario": "mdep_default"},
@@ -32,7 +35,7 @@ def register_envs() -> list[str]:
         if env_id in registry:
             continue
         # no max_episode_steps: the env truncates itself at t_F, whatever the control interval
-        register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs))
+        register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT, kwargs=dict(kwargs))
         added.append(env_id)
     return added
 
