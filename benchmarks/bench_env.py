@@ -214,20 +214,22 @@ def _one_process(envs: list, batches: np.ndarray, seed: int) -> float:
     return batches.shape[0] * len(envs) / (time.perf_counter() - t0)
 
 
-def mdep_vector(env_id: str, steps: int, workers: int, num_envs: list[int], rounds: int) -> None:
+def mdep_vector(env_id: str, episodes: int, workers: int, num_envs: list[int], rounds: int) -> None:
     """MDEPVectorEnv against the same sub-envs, seeds and actions stepped in one process.
 
     Rounds alternate (one process, vector env, one process, ...); each round resets both
-    with the same seeds and plays the same action batches, so both do the same physics
-    (the cost of a step varies ~10x along a launch and ~2x between launches: comparing
-    different episodes would measure the episodes, not the vector env).
+    with the same seeds and plays the same action batches for ``episodes`` whole episodes
+    per sub-env, so both do the same physics (the cost of a step varies ~10x along a
+    launch and ~2x between launches: comparing different episodes would measure the
+    episodes, not the vector env). Many short rounds and their median ratio keep the
+    figure steady on a shared machine, whose speed drifts by +-20 % within seconds.
     """
     import gymnasium as gym
 
     for n in num_envs:
         envs = [gym.make(env_id) for _ in range(n)]
         dim = envs[0].action_space.shape[0]
-        n_vec = max(1, steps // n)
+        n_vec = episodes * (envs[0].unwrapped.n_steps + 1)  # + 1: the NextStep reset after each episode
         venv = gym.make_vec(env_id, num_envs=n, num_workers=workers)
         ratios, rates, singles = [], [], []
         for r in range(rounds):
@@ -247,7 +249,8 @@ def mdep_vector(env_id: str, steps: int, workers: int, num_envs: list[int], roun
         print(
             f"MDEPVectorEnv, {n} envs on {workers} workers: {np.median(rates):8.0f} env steps/s; the same "
             f"{n} envs in one process {np.median(singles):6.0f}; ratio {np.median(ratios):.2f} "
-            f"(median of {rounds} rounds of {n_vec * n} steps; range {min(ratios):.2f}-{max(ratios):.2f})"
+            f"(median of {rounds} rounds of {n_vec * n} steps; quartiles {np.quantile(ratios, 0.25):.2f}-"
+            f"{np.quantile(ratios, 0.75):.2f})"
         )
 
 
@@ -317,7 +320,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episode-steps", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--num-envs", default="2,8,16", help="comma list of MDEPVectorEnv sizes")
-    p.add_argument("--rounds", type=int, default=3, help="alternating single/vector rounds per size")
+    p.add_argument("--rounds", type=int, default=15, help="alternating one-process/vector rounds per size")
+    p.add_argument("--round-episodes", type=int, default=2, help="episodes per sub-env in a round")
     p.add_argument(
         "--only",
         default="single,mdep,async,memory",
@@ -341,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
             single(args.env, args.steps, {"info_ledger": "step"})
     if "mdep" in parts:
         sizes = [int(x) for x in args.num_envs.split(",")]
-        mdep_vector(args.env, max(args.steps // 2, 2000), args.workers, sizes, args.rounds)
+        mdep_vector(args.env, args.round_episodes, args.workers, sizes, args.rounds)
     for mode in ("sync", "async"):
         if mode in parts:
             v, proj = vector(args.env, args.steps, args.workers, mode, {})

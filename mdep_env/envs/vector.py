@@ -31,6 +31,7 @@ import pickle
 import time
 import traceback
 from collections.abc import Sequence
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -97,9 +98,35 @@ class InfoCodec:
         self.n_columns = col
         self._names = frozenset(k[0] for k in keys)
         self._sub_names = {k[0]: frozenset(s[0] for s in k[3]) for k in keys if k[3]}
+        # the common case, an info with exactly the sample's keys and types, in a few C calls
+        self._tops = itemgetter(*(k[0] for k in keys)) if len(keys) > 1 else None
+        self._subs = tuple(
+            (frozenset(s[0] for s in k[3]), _tuple_getter([s[0] for s in k[3]])) if k[3] else None for k in keys
+        )
+        flat = []
+        for key, _, _, subs in keys:
+            if subs:
+                flat.extend(type(sample[key][s[0]]) for s in subs)
+            else:
+                flat.append(type(sample[key]))
+        self._types = tuple(flat)
 
     def encode(self, info: dict[str, Any], i: int, values: np.ndarray, present: np.ndarray) -> Any:
         """Write ``info`` into column ``i``; return None, a dict of the keys outside the layout, or :attr:`FULL`."""
+        if self._tops is not None and info.keys() == self._names:
+            flat: list[Any] = []
+            for v, sub in zip(self._tops(info), self._subs, strict=True):
+                if sub is None:
+                    flat.append(v)
+                elif type(v) is dict and v.keys() == sub[0]:
+                    flat.extend(sub[1](v))
+                else:
+                    break
+            else:
+                if tuple(map(type, flat)) == self._types:
+                    values[:, i] = flat  # a None column gets NaN, never read
+                    present[:, i] = True
+                    return None
         n_found = 0
         for t, (key, dtype, col, subs) in enumerate(self.keys):
             v = info.get(key, _MISSING)
@@ -166,6 +193,14 @@ class InfoCodec:
 
 
 _MISSING = object()
+
+
+def _tuple_getter(keys: list[str]):
+    """``itemgetter`` that returns a tuple for one key too."""
+    if len(keys) == 1:
+        k = keys[0]
+        return lambda d: (d[k],)
+    return itemgetter(*keys)
 
 
 def _scalar(x: float, dtype: np.dtype | None) -> Any:
