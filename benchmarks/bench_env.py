@@ -13,7 +13,11 @@ Prints:
   process and one worker process) for each N of ``--num-envs``: env steps per second
   and the ratio to the same N sub-envs stepped in one process with the same seeds and
   actions (bar: >= 1.7), in alternating rounds; the median ratio of the rounds is
-  printed with its range;
+  printed with its quartiles, and the ratio's factors: the work of the blocks against
+  the one process (two busy cores, the info codec), the slowest block against the mean
+  (the batch waits for it), and the wall time against the slowest block (the barrier);
+* the ceiling: two independent processes doing the same work at once, against one
+  (what 2 cores give with no barrier and no messages);
 * Gymnasium's AsyncVectorEnv (``vectorization_mode="async"``, one process per env)
   and SyncVectorEnv, for comparison;
 * memory: RSS at the start and end of 10,000 episodes (each cut after
@@ -231,18 +235,27 @@ def mdep_vector(env_id: str, episodes: int, workers: int, num_envs: list[int], r
         dim = envs[0].action_space.shape[0]
         n_vec = episodes * (envs[0].unwrapped.n_steps + 1)  # + 1: the NextStep reset after each episode
         venv = gym.make_vec(env_id, num_envs=n, num_workers=workers)
-        ratios, rates, singles = [], [], []
+        inner = venv.unwrapped
+        ratios, rates, singles, work, imbalance, barrier = [], [], [], [], [], []
         for r in range(rounds):
             batches = _actions(n_vec * n, dim, seed=100 + r).reshape(n_vec, n, dim)
             s1 = _one_process(envs, batches, seed=1000 * r)
             venv.reset(seed=1000 * r)
+            busy_sum = busy_max = 0.0
             t0 = time.perf_counter()
             for batch in batches:
                 venv.step(batch)
-            v = n_vec * n / (time.perf_counter() - t0)
+                b = inner.block_seconds
+                busy_sum += b.sum()
+                busy_max += b.max()
+            wall = time.perf_counter() - t0
+            v = n_vec * n / wall
             singles.append(s1)
             rates.append(v)
             ratios.append(v / s1)
+            work.append(busy_sum * s1 / (n_vec * n))  # the blocks' stepping time / the one process's time
+            imbalance.append(busy_max / (busy_sum / inner.num_workers))
+            barrier.append(wall / busy_max)
         venv.close()
         for e in envs:
             e.close()
@@ -252,6 +265,55 @@ def mdep_vector(env_id: str, episodes: int, workers: int, num_envs: list[int], r
             f"(median of {rounds} rounds of {n_vec * n} steps; quartiles {np.quantile(ratios, 0.25):.2f}-"
             f"{np.quantile(ratios, 0.75):.2f})"
         )
+        print(
+            f"  ratio = {inner.num_workers} / (work x imbalance x barrier): work in the blocks / one process "
+            f"{np.median(work):.3f}, slowest block / mean block {np.median(imbalance):.3f} "
+            f"(quartiles {np.quantile(imbalance, 0.25):.2f}-{np.quantile(imbalance, 0.75):.2f}), "
+            f"wall / slowest block {np.median(barrier):.3f}"
+        )
+
+
+def _ceiling_worker(env_id: str, n: int, seed: int, barrier, out) -> None:
+    import gymnasium as gym
+
+    envs = [gym.make(env_id) for _ in range(n)]
+    dim = envs[0].action_space.shape[0]
+    batches = _actions(2 * (envs[0].unwrapped.n_steps + 1) * n, dim, seed=100 + seed).reshape(-1, n, dim)
+    _one_process(envs, batches[:20], seed=seed)  # warm-up
+    barrier.wait()
+    t0 = time.perf_counter()  # CLOCK_MONOTONIC: comparable between processes
+    _one_process(envs, batches, seed=1000 * seed)
+    out.put((t0, time.perf_counter()))
+
+
+def ceiling(env_id: str, n: int, rounds: int) -> None:
+    """What two cores give two independent processes doing the same work (no barrier, no messages).
+
+    Each round runs ``n`` sub-envs for 2 episodes in one process, then the same in two
+    processes started together; the ratio is twice the lone wall time over the pair's
+    (first start to last end). It bounds what any 2-worker vector env can reach here.
+    """
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    ratios = []
+    for r in range(rounds):
+        walls = []
+        for k in (1, 2):
+            q = ctx.Queue()
+            bar = ctx.Barrier(k)
+            ps = [ctx.Process(target=_ceiling_worker, args=(env_id, n, r, bar, q)) for _ in range(k)]
+            for p in ps:
+                p.start()
+            spans = [q.get() for _ in range(k)]
+            for p in ps:
+                p.join()
+            walls.append(max(e for _, e in spans) - min(s for s, _ in spans))
+        ratios.append(2.0 * walls[0] / walls[1])
+    print(
+        f"two independent processes, {n} envs each, against one: {np.median(ratios):.2f}x "
+        f"(median of {rounds} rounds; quartiles {np.quantile(ratios, 0.25):.2f}-{np.quantile(ratios, 0.75):.2f})"
+    )
 
 
 def async_without_info(env_id: str, steps: int, workers: int) -> float:
@@ -324,8 +386,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--round-episodes", type=int, default=2, help="episodes per sub-env in a round")
     p.add_argument(
         "--only",
-        default="single,mdep,async,memory",
-        help="comma list of: single, mdep, sync, async, async_noinfo, memory",
+        default="single,mdep,ceiling,async,memory",
+        help="comma list of: single, mdep, ceiling, sync, async, async_noinfo, memory",
     )
     p.add_argument("--ledger-every-step", action="store_true", help="also time info_ledger='step'")
     p.add_argument(
@@ -346,6 +408,8 @@ def main(argv: list[str] | None = None) -> int:
     if "mdep" in parts:
         sizes = [int(x) for x in args.num_envs.split(",")]
         mdep_vector(args.env, args.round_episodes, args.workers, sizes, args.rounds)
+    if "ceiling" in parts:
+        ceiling(args.env, 8, min(args.rounds, 7))
     for mode in ("sync", "async"):
         if mode in parts:
             v, proj = vector(args.env, args.steps, args.workers, mode, {})

@@ -248,7 +248,10 @@ class _Buffers:
 class _Block:
     """Sub-envs ``lo..hi-1`` and the code that steps them into the shared buffers (in a worker or inline)."""
 
-    def __init__(self, lo: int, hi: int, env_kwargs: dict[str, Any], buffers: _Buffers, codec: InfoCodec, mode) -> None:
+    def __init__(
+        self, w: int, lo: int, hi: int, env_kwargs: dict[str, Any], buffers: _Buffers, codec: InfoCodec, mode
+    ) -> None:
+        self.w = w
         self.lo = lo
         self.envs = [MDEPEnv(**env_kwargs) for _ in range(lo, hi)]
         self.buf = buffers
@@ -259,6 +262,13 @@ class _Block:
 
     def step(self) -> list | None:
         """Step every sub-env with its row of ``act``; return the infos that did not fit the layout."""
+        t0 = time.perf_counter()
+        try:
+            return self._step()
+        finally:
+            self.buf.busy[self.w] = time.perf_counter() - t0
+
+    def _step(self) -> list | None:
         b = self.buf
         act, obs, rew, term, trunc, values, present = b.act, b.obs, b.rew, b.term, b.trunc, b.values, b.present
         codec = self.codec
@@ -365,7 +375,7 @@ def _worker(conn, parent_conn, w: int, lo: int, hi: int, env_kwargs, buffers, co
         conn.send_bytes(msg)
 
     try:
-        block = _Block(lo, hi, env_kwargs, buffers, codec, mode)
+        block = _Block(w, lo, hi, env_kwargs, buffers, codec, mode)
     except Exception as exc:  # noqa: BLE001 - reported to the main process
         answer("error", _portable(exc))
         return
@@ -534,6 +544,7 @@ class MDEPVectorEnv(VectorEnv):
                 "present": ((self.codec.n_keys, num_envs), "?"),
                 "cmd": ((nw,), "i4"),
                 "reply": ((nw,), "i4"),
+                "busy": ((nw,), "f8"),
             },
         )
         bounds = np.linspace(0, num_envs, nw + 1).round().astype(int)
@@ -560,7 +571,7 @@ class MDEPVectorEnv(VectorEnv):
                 self._procs.append(p)
                 self._go.append(go)
                 self._done.append(done)
-            self._local = _Block(*self._blocks[0], env_kwargs, self._buf, self.codec, mode)
+            self._local = _Block(0, *self._blocks[0], env_kwargs, self._buf, self.codec, mode)
             self.closed = False
             self._gather(range(1, nw), local=None, spin_s=0.0)  # the workers' start-up replies
         except BaseException:
@@ -731,6 +742,15 @@ class MDEPVectorEnv(VectorEnv):
             if info:
                 infos = self._add_info(infos, info, i)
         return infos
+
+    @property
+    def block_seconds(self) -> np.ndarray:
+        """Wall time each worker (0: the main process) spent stepping its sub-envs in the last step, s.
+
+        The step took at least their maximum; the difference between the maximum and the
+        others is time a worker waited for the slowest block.
+        """
+        return self._buf.busy.copy()
 
     # ---------------------------------------------------------------- attributes, rendering, closing
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
