@@ -16,6 +16,8 @@ Prints:
   printed with its quartiles, and the ratio's factors: the work of the blocks against
   the one process (two busy cores, the info codec), the slowest block against the mean
   (the batch waits for it), and the wall time against the slowest block (the barrier);
+* the tail: the distribution of one step's wall time (a synchronous batch waits for
+  its slowest sub-env);
 * the ceiling: two independent processes doing the same work at once, against one
   (what 2 cores give with no barrier and no messages);
 * Gymnasium's AsyncVectorEnv (``vectorization_mode="async"``, one process per env)
@@ -273,6 +275,38 @@ def mdep_vector(env_id: str, episodes: int, workers: int, num_envs: list[int], r
         )
 
 
+def step_costs(env_id: str, episodes: int) -> None:
+    """The distribution of one env step's wall time with random actions: what a synchronous batch waits for."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    acts = _actions(episodes * 100 + 100, env.action_space.shape[0], seed=5)
+    env.reset(seed=0)
+    env.step(acts[0])
+    cost, alive = [], []
+    k = 0
+    for ep in range(episodes):
+        env.reset(seed=ep)
+        while True:
+            t0 = time.perf_counter()
+            _, _, term, trunc, info = env.step(acts[k % len(acts)])
+            cost.append(time.perf_counter() - t0)
+            alive.append(info["components_alive"])
+            k += 1
+            if term or trunc:
+                break
+    env.close()
+    c = np.array(cost) * 1e6
+    a = np.array(alive)
+    top = np.argsort(c)[-max(1, len(c) // 200) :]  # the costliest 0.5 %
+    print(
+        f"step cost over {episodes} episodes ({len(c)} steps): median {np.median(c):.0f} us, "
+        f"90 % {np.quantile(c, 0.9):.0f} us, 99 % {np.quantile(c, 0.99):.0f} us, max {c.max():.0f} us; "
+        f"the costliest 0.5 % have {int(a[top].min())}-{int(a[top].max())} live components "
+        f"(median over all steps {int(np.median(a))})"
+    )
+
+
 def _ceiling_worker(env_id: str, n: int, seed: int, barrier, out) -> None:
     import gymnasium as gym
 
@@ -386,8 +420,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--round-episodes", type=int, default=2, help="episodes per sub-env in a round")
     p.add_argument(
         "--only",
-        default="single,mdep,ceiling,async,memory",
-        help="comma list of: single, mdep, ceiling, sync, async, async_noinfo, memory",
+        default="single,tail,mdep,ceiling,async,memory",
+        help="comma list of: single, tail, mdep, ceiling, sync, async, async_noinfo, memory",
     )
     p.add_argument("--ledger-every-step", action="store_true", help="also time info_ledger='step'")
     p.add_argument(
@@ -405,6 +439,8 @@ def main(argv: list[str] | None = None) -> int:
             single(args.env, args.steps, {"fixed": {"focus_ratio": 1.0}})
         if args.ledger_every_step:
             single(args.env, args.steps, {"info_ledger": "step"})
+    if "tail" in parts:
+        step_costs(args.env, 80)
     if "mdep" in parts:
         sizes = [int(x) for x in args.num_envs.split(",")]
         mdep_vector(args.env, args.round_episodes, args.workers, sizes, args.rounds)
