@@ -28,6 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.common import OBS_BETA, OBS_ELAPSED, Policy, cutoff_threshold, run_episode
+from mdep_env.config_dir import config_dir
 
 __all__ = [
     "BASELINES",
@@ -43,7 +44,7 @@ __all__ = [
     "search_best_constant",
 ]
 
-CACHE_PATH = Path(__file__).resolve().parent.parent / "configs" / "ppo" / "baselines.json"
+CACHE_PATH = config_dir() / "ppo" / "baselines.json"
 
 # the "feedback" baseline's temperature set point (x T_limit): 0.985 (the class default, which the
 # shipped PPO residual policy is built on) let one of 60 randomised launches pass the limit by 2 K

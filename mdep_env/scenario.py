@@ -22,9 +22,10 @@ from typing import Any
 
 import yaml
 
+from mdep_env.config_dir import config_dir
 from mdep_env.physics.constants import C_M_S
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+CONFIG_DIR = config_dir()
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
 
 

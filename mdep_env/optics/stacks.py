@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from mdep_env.config_dir import config_dir
 from mdep_env.optics.materials import get_material, indices, material_names
 from mdep_env.optics.multilayer import Spectrum, spectrum
 from mdep_env.physics.constants import C_M_S
@@ -336,11 +337,11 @@ def _omega_grid(
 
 
 def mirror_dir() -> Path:
-    """Folder of the shipped designs: ``$MDEP_MIRROR_DIR`` or ``<repo>/configs/mirrors``."""
+    """Folder of the shipped designs: ``$MDEP_MIRROR_DIR`` or the configs' ``mirrors/``."""
     env = os.environ.get("MDEP_MIRROR_DIR")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "configs" / "mirrors"
+    return config_dir() / "mirrors"
 
 
 def design_path(name: str | os.PathLike[str]) -> Path:
