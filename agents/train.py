@@ -30,6 +30,7 @@ import re
 import shutil
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +51,7 @@ ZOO_KEYS = {
 }
 AGENT_DEFAULTS: dict[str, Any] = {
     "seed": 0,
-    "vec_env": "dummy",  # "dummy" (one process) or "subproc" (n_envs worker processes)
+    "vec_env": "dummy",  # "dummy" (one process), "subproc" (n_envs worker processes) or "mdep" (MDEPVectorEnv)
     "eval_env": None,  # None: the training env id
     "eval_freq": 20000,  # env steps (divided by n_envs for the callback)
     "n_eval_episodes": 10,
@@ -112,16 +113,12 @@ def wrapper_spec(hp: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
 
 
 def make_wrapper(spec: list[tuple[str, dict[str, Any]]]):
+    """The wrappers of a spec as one picklable callable (None for none)."""
     if not spec:
         return None
-    classes = [(_import(n), kw) for n, kw in spec]
+    from agents.vec_env import WrapperChain
 
-    def wrap(env):
-        for cls, kw in classes:
-            env = cls(env, **kw)
-        return env
-
-    return wrap
+    return WrapperChain([(_import(n), kw) for n, kw in spec])
 
 
 def make_env(
@@ -140,6 +137,18 @@ def make_env(
     if wrapper_overrides is not None:
         spec = [(n, {**kw, **wrapper_overrides}) for n, kw in spec]
     env_kwargs = _eval_dict(hp.get("env_kwargs")) or {}
+    if vec_env == "mdep":
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from agents.vec_env import MDEPSB3VecEnv
+
+        wrap = make_wrapper(spec)
+        venv = MDEPSB3VecEnv(env_id, n_envs, env_kwargs=env_kwargs, wrappers=[wrap] if wrap else [])
+        venv.seed(seed)
+        filename = str(Path(monitor_dir) / "vec") if monitor_dir is not None else None
+        return VecMonitor(venv, filename=filename)
+    if vec_env not in ("dummy", "subproc"):
+        raise ValueError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'dummy', 'subproc', 'mdep'")
     return make_vec_env(
         f"mdep_env:{env_id}",
         n_envs=n_envs,
@@ -233,6 +242,7 @@ def train(
     progress_bar: bool = True,
     verbose: int = 1,
     max_minutes: float | None = None,
+    vec_env: str | None = None,
 ) -> Path:
     import torch
     from stable_baselines3 import PPO
@@ -243,6 +253,8 @@ def train(
     import mdep_env  # noqa: F401
 
     env_id, hp, agent = load_config(config, env_id)
+    if vec_env is not None:
+        agent["vec_env"] = vec_env
     if seed is not None:
         agent["seed"] = int(seed)
     if n_timesteps is not None:
@@ -259,6 +271,13 @@ def train(
     venv = make_env(env_id, n_envs, seed, hp, agent["vec_env"], monitor_dir=str(run_dir / "monitor"))
     eval_id = agent["eval_env"] or env_id
     eval_env = make_env(eval_id, 1, seed + 10_000, hp, "dummy")
+    if agent["vec_env"] == "mdep":
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        # SB3 syncs VecNormalize statistics layer by layer: the eval env needs the same layers
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
+            eval_env = VecMonitor(eval_env)
     nk = normalize_kwargs(hp)
     ckpt_dir = run_dir / "checkpoints"
     if nk is not None:
@@ -411,9 +430,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--max-minutes", type=float, default=None, help="stop cleanly after this wall time")
     ap.add_argument("--ship", default=None, help="after training, copy model + statistics + config to this folder")
+    ap.add_argument(
+        "--vec-env",
+        choices=("dummy", "subproc", "mdep"),
+        default=None,
+        help="override agents.vec_env: one process, SB3 SubprocVecEnv, or the parallel MDEPVectorEnv",
+    )
     a = ap.parse_args(argv)
     run = train(
-        a.config, a.out, a.env, a.seed, a.n_timesteps, a.resume, a.tensorboard, not a.no_progress, max_minutes=a.max_minutes
+        a.config,
+        a.out,
+        a.env,
+        a.seed,
+        a.n_timesteps,
+        a.resume,
+        a.tensorboard,
+        not a.no_progress,
+        max_minutes=a.max_minutes,
+        vec_env=a.vec_env,
     )
     if a.ship:
         ship(run, a.ship)

@@ -35,6 +35,7 @@ from operator import itemgetter
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -245,15 +246,20 @@ class _Buffers:
 # ---------------------------------------------------------------- sub-env blocks and workers
 
 
+def _make_env(env_kwargs: dict[str, Any], wrappers: Sequence[Any]):
+    env = MDEPEnv(**env_kwargs)
+    for wrap in wrappers:
+        env = wrap(env)
+    return env
+
+
 class _Block:
     """Sub-envs ``lo..hi-1`` and the code that steps them into the shared buffers (in a worker or inline)."""
 
-    def __init__(
-        self, w: int, lo: int, hi: int, env_kwargs: dict[str, Any], buffers: _Buffers, codec: InfoCodec, mode
-    ) -> None:
+    def __init__(self, w: int, lo: int, hi: int, make: tuple, buffers: _Buffers, codec: InfoCodec, mode) -> None:
         self.w = w
         self.lo = lo
-        self.envs = [MDEPEnv(**env_kwargs) for _ in range(lo, hi)]
+        self.envs = [_make_env(*make) for _ in range(lo, hi)]
         self.buf = buffers
         self.codec = codec
         self.next_step = mode == AutoresetMode.NEXT_STEP
@@ -321,13 +327,13 @@ class _Block:
             name, args, kwargs = arg
             out = []
             for env in self.envs:
-                f = getattr(env, name)
+                f = env.get_wrapper_attr(name)
                 out.append(f(*args, **kwargs) if callable(f) else f)
             return out
         if cmd == "set_attr":
             name, vals = arg
             for j, env in enumerate(self.envs):
-                setattr(env, name, vals[self.lo + j])
+                env.set_wrapper_attr(name, vals[self.lo + j])
             return None
         if cmd == "close":
             for env in self.envs:
@@ -447,6 +453,10 @@ class MDEPVectorEnv(VectorEnv):
         available: safe beside torch's and numba's threads; ``"fork"`` starts fastest).
     render_mode : str, optional
         ``None`` or ``"rgb_array"`` (``render()`` returns one frame per sub-env).
+    wrappers : sequence of callables
+        Applied in order to each sub-env (``env = wrap(env)``), in its worker: they must
+        pickle (classes, ``functools.partial``; not lambdas). Actions are then checked
+        against the wrapped action space.
     **env_kwargs
         The keyword arguments of :class:`~mdep_env.envs.mdep.MDEPEnv` (``scenario``,
         ``overrides``, ``randomization``, every ``env`` option), the same for every
@@ -473,6 +483,7 @@ class MDEPVectorEnv(VectorEnv):
         spin_us: float = 2000.0,
         start_method: str | None = None,
         render_mode: str | None = None,
+        wrappers: Sequence[Any] = (),
         **env_kwargs: Any,
     ) -> None:
         self.closed = True  # until the workers are up
@@ -509,13 +520,18 @@ class MDEPVectorEnv(VectorEnv):
         # the probe validates the keywords, gives the spaces and the info layout, and compiles
         # (or loads) the kernel once before the workers load it from numba's cache
         env_kwargs = dict(env_kwargs, render_mode=render_mode)
-        probe = MDEPEnv(**env_kwargs)
+        wrappers = tuple(wrappers)
+        probe = _make_env(env_kwargs, wrappers)
         probe.reset(seed=0)
         _, _, _, _, sample = probe.step(np.zeros(probe.action_space.shape, np.float32))
         probe.close()
         self.codec = InfoCodec(sample)
-        self.action_names = probe.action_names
-        self._clip = bool(probe.options["clip_actions"])
+        base = probe.unwrapped
+        same_actions = probe.action_space.shape == base.action_space.shape
+        self.action_names = (
+            base.action_names if same_actions else tuple(f"action_{j}" for j in range(probe.action_space.shape[0]))
+        )
+        self._clip = same_actions and bool(base.options["clip_actions"])
 
         self.num_envs = num_envs
         self.num_workers = int(num_workers)
@@ -524,6 +540,11 @@ class MDEPVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.single_observation_space = probe.observation_space
         self.single_action_space = probe.action_space
+        space = probe.action_space
+        if not (
+            isinstance(space, spaces.Box) and np.all(space.low == -1.0) and np.all(space.high == 1.0)
+        ):
+            raise ValueError(f"wrappers gave the action space {space}; allowed Box(-1, 1, (n,)) only")
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._spin_s = spin_s
@@ -562,7 +583,7 @@ class MDEPVectorEnv(VectorEnv):
                 p = ctx.Process(
                     target=_worker,
                     name=f"MDEPVectorEnv-worker-{w}",
-                    args=(child, parent, w, lo, hi, env_kwargs, self._buf, self.codec, mode, go, done, spin_s),
+                    args=(child, parent, w, lo, hi, (env_kwargs, wrappers), self._buf, self.codec, mode, go, done, spin_s),
                     daemon=True,
                 )
                 p.start()
@@ -571,7 +592,7 @@ class MDEPVectorEnv(VectorEnv):
                 self._procs.append(p)
                 self._go.append(go)
                 self._done.append(done)
-            self._local = _Block(0, *self._blocks[0], env_kwargs, self._buf, self.codec, mode)
+            self._local = _Block(0, *self._blocks[0], (env_kwargs, wrappers), self._buf, self.codec, mode)
             self.closed = False
             self._gather(range(1, nw), local=None, spin_s=0.0)  # the workers' start-up replies
         except BaseException:
