@@ -151,8 +151,11 @@ class MDEPSB3VecEnv(VecEnv):
         return list(self.venv.call(method_name, *method_args, **method_kwargs))
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices=None) -> list[bool]:
-        classes = [w for w in self._wrappers if isinstance(w, type)]
+        classes = []
         for w in self._wrappers:
+            w = getattr(w, "func", w)  # functools.partial(Monitor, ...)
+            if isinstance(w, type):
+                classes.append(w)
             classes.extend(cls for cls, _ in getattr(w, "classes", ()))
         wrapped = any(issubclass(c, wrapper_class) for c in classes)
         return [wrapped for _ in self._get_indices(indices)]

@@ -28,6 +28,7 @@ import math
 import multiprocessing as mp
 import os
 import pickle
+import signal
 import time
 import traceback
 from collections.abc import Sequence
@@ -50,9 +51,9 @@ _DTYPES: dict[type, np.dtype | None] = {
     int: np.dtype(np.int64),
     np.int64: np.dtype(np.int64),
     bool: np.dtype(np.bool_),
-    np.bool_: np.dtype(np.bool_),
-    type(None): None,  # an object array of None
+    type(None): None,  # an object array of None (np.bool_ is left out: _add_info makes an object array of it)
 }
+_INT_EXACT = 2**53  # ints travel in float64 columns: larger ones go the slow way
 _ACCEPT: dict[np.dtype | None, frozenset[type]] = {}
 for _t, _d in _DTYPES.items():
     _ACCEPT[_d] = _ACCEPT.get(_d, frozenset()) | {_t}
@@ -111,6 +112,7 @@ class InfoCodec:
             else:
                 flat.append(type(sample[key]))
         self._types = tuple(flat)
+        self._int_cols = tuple(j for j, t in enumerate(flat) if t is int or t is np.int64)
 
     def encode(self, info: dict[str, Any], i: int, values: np.ndarray, present: np.ndarray) -> Any:
         """Write ``info`` into column ``i``; return None, a dict of the keys outside the layout, or :attr:`FULL`."""
@@ -124,7 +126,9 @@ class InfoCodec:
                 else:
                     break
             else:
-                if tuple(map(type, flat)) == self._types:
+                if tuple(map(type, flat)) == self._types and all(
+                    -_INT_EXACT <= flat[j] <= _INT_EXACT for j in self._int_cols
+                ):
                     values[:, i] = flat  # a None column gets NaN, never read
                     present[:, i] = True
                     return None
@@ -146,12 +150,12 @@ class InfoCodec:
                     return self.FULL
                 for sk, sdt, scol in subs:
                     sv = v[sk]
-                    if type(sv) not in _ACCEPT[sdt]:
+                    if type(sv) not in _ACCEPT[sdt] or (sdt is not None and sdt.kind == "i" and abs(sv) > _INT_EXACT):
                         return self.FULL
                     if sdt is not None:
                         values[scol, i] = sv
             else:
-                if type(v) not in _ACCEPT[dtype]:
+                if type(v) not in _ACCEPT[dtype] or (dtype is not None and dtype.kind == "i" and abs(v) > _INT_EXACT):
                     return self.FULL
                 if dtype is not None:
                     values[col, i] = v
@@ -286,7 +290,7 @@ class _Block:
                 o, info = env.reset()
                 r, te, tr = 0.0, False, False
             else:
-                o, r, te, tr, info = env.step(act[i])
+                o, r, te, tr, info = env.step(act[i] if self.buf.act_f32[0] == 0 else act[i].astype(np.float32))
                 if self.same_step and (te or tr):
                     final = {"final_obs": o, "final_info": info}
                     o, info = env.reset()
@@ -347,11 +351,12 @@ _CMD_STEP, _CMD_OTHER = 1, 2
 _REPLY_OK, _REPLY_PIPE = 1, 2
 
 
-def _acquire(sem, spin_s: float, alive=None) -> None:
+def _acquire(sem, spin_s: float, alive=None, timeout_s: float | None = None) -> None:
     """Take ``sem``: poll for ``spin_s`` (a sleeping vCPU takes ~40 us to wake), then block.
 
     Each poll yields the core, so that a process with work (another worker, another job)
-    runs first: a plain spin would take a core from the work it waits for.
+    runs first: a plain spin would take a core from the work it waits for. Raises
+    EOFError when ``alive()`` turns false, TimeoutError after ``timeout_s``.
     """
     if sem.acquire(False):
         return
@@ -361,13 +366,19 @@ def _acquire(sem, spin_s: float, alive=None) -> None:
             if sem.acquire(False):
                 return
             os.sched_yield()
+    end = None if timeout_s is None else time.perf_counter() + timeout_s
     while not sem.acquire(timeout=1.0):
         if alive is not None and not alive():
             raise EOFError
+        if end is not None and time.perf_counter() > end:
+            raise TimeoutError
 
 
 def _worker(conn, parent_conn, w: int, lo: int, hi: int, env_kwargs, buffers, codec, mode, go, done, spin_s) -> None:
     """Step sub-envs ``lo..hi-1`` on command until told to close."""
+    # Ctrl-C reaches the whole process group: the main process handles it (and keeps the
+    # workers in step); a worker that died of it would break the vector env
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent_conn is not None:
         parent_conn.close()
     cmd, reply = buffers.cmd, buffers.reply
@@ -415,7 +426,7 @@ def _portable(exc: BaseException) -> tuple[BaseException, str]:
     """The exception (or a RuntimeError with its text, when it does not pickle) and its traceback."""
     tb = traceback.format_exc()
     try:
-        pickle.dumps(exc)
+        pickle.loads(pickle.dumps(exc))  # some exceptions pickle but do not unpickle
     except Exception:  # noqa: BLE001
         exc = RuntimeError(f"{type(exc).__name__}: {exc}")
     return exc, tb
@@ -548,7 +559,9 @@ class MDEPVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._spin_s = spin_s
-        n_obs = self.single_observation_space.shape[0]
+        obs_space = self.single_observation_space
+        if not isinstance(obs_space, spaces.Box):
+            raise ValueError(f"wrappers gave the observation space {obs_space}; allowed a Box only")
         n_act = self.single_action_space.shape[0]
 
         ctx = mp.get_context(start_method)
@@ -557,7 +570,7 @@ class MDEPVectorEnv(VectorEnv):
             ctx,
             {
                 "act": ((num_envs, n_act), "f8"),
-                "obs": ((num_envs, n_obs), "f4"),
+                "obs": ((num_envs, *obs_space.shape), obs_space.dtype.str),
                 "rew": ((num_envs,), "f8"),
                 "term": ((num_envs,), "?"),
                 "trunc": ((num_envs,), "?"),
@@ -566,6 +579,7 @@ class MDEPVectorEnv(VectorEnv):
                 "cmd": ((nw,), "i4"),
                 "reply": ((nw,), "i4"),
                 "busy": ((nw,), "f8"),
+                "act_f32": ((1,), "i4"),  # 1: the caller's actions were float32 (hand them on as such)
             },
         )
         bounds = np.linspace(0, num_envs, nw + 1).round().astype(int)
@@ -600,14 +614,18 @@ class MDEPVectorEnv(VectorEnv):
             raise
 
     # ---------------------------------------------------------------- messaging
-    def _wait(self, w: int, spin_s: float) -> Any:
+    def _wait(self, w: int, spin_s: float, timeout_s: float | None = None) -> Any:
         """Worker ``w``'s reply to the last command: None, a payload, or a :class:`_Failure`."""
         p = self._procs[w]
         try:
-            _acquire(self._done[w], spin_s, p.is_alive)
+            _acquire(self._done[w], spin_s, p.is_alive, timeout_s)
             if self._buf.reply[w] == _REPLY_OK:
                 return None
-            status, payload = pickle.loads(self._conns[w].recv_bytes())
+            msg = self._conns[w].recv_bytes()
+            try:
+                status, payload = pickle.loads(msg)
+            except Exception as exc:  # noqa: BLE001 - the protocol stays in step: every reply is read
+                return _Failure(RuntimeError(f"the reply of MDEPVectorEnv worker {w} does not unpickle: {exc!r}"))
         except EOFError:
             p.join(timeout=1.0)
             code = p.exitcode
@@ -626,12 +644,25 @@ class MDEPVectorEnv(VectorEnv):
     def _gather(self, workers, local, spin_s: float) -> list[Any]:
         """Run ``local`` (the main process's part) while the workers run theirs; collect every reply in order."""
         replies: list[Any] = []
+        interrupt: BaseException | None = None
         if local is not None:
             try:
                 replies.append(local())
             except Exception as exc:  # noqa: BLE001 - raised once the workers are done
                 replies.append(_Failure(exc))
-        replies.extend(self._wait(w, spin_s) for w in workers)
+            except KeyboardInterrupt as exc:
+                interrupt = exc
+                replies.append(None)
+        for w in workers:
+            while True:
+                try:
+                    replies.append(self._wait(w, spin_s))
+                    break
+                except KeyboardInterrupt as exc:
+                    # read every reply before raising: an unread one would answer the next command
+                    interrupt = exc
+        if interrupt is not None:
+            raise interrupt
         for r in replies:
             if isinstance(r, _Failure):
                 raise r.exc
@@ -643,8 +674,14 @@ class MDEPVectorEnv(VectorEnv):
         cmd = self._buf.cmd
         for w in range(1, self.num_workers):
             cmd[w] = _CMD_OTHER
-            self._conns[w].send_bytes(msg)
+            # signal first: the worker then reads the pipe, so a message larger than its buffer
+            # does not block this send
             self._go[w].release()
+            try:
+                self._conns[w].send_bytes(msg)
+            except OSError as exc:
+                self._terminate()
+                raise RuntimeError(f"MDEPVectorEnv worker {w} is gone ({exc!r}); the vector env is closed") from None
         return self._gather(range(1, self.num_workers), lambda: self._local.run(name, arg), self._spin_s)
 
     def _check_open(self) -> None:
@@ -661,6 +698,10 @@ class MDEPVectorEnv(VectorEnv):
         """Reset every sub-env (or those of ``options["reset_mask"]``), seeding sub-env i with ``seed + i``."""
         self._check_open()
         n = self.num_envs
+        if isinstance(seed, bool) or not (
+            seed is None or isinstance(seed, (int, np.integer, list, tuple, np.ndarray))
+        ):
+            raise ValueError(f"seed = {seed!r} is invalid; allowed None, an int, or a list of num_envs = {n} ints")
         if seed is None:
             seeds: list[int | None] = [None] * n
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -697,6 +738,7 @@ class MDEPVectorEnv(VectorEnv):
             )
         b = self._buf
         b.act[:] = a
+        b.act_f32[0] = 1 if getattr(actions, "dtype", None) == np.float32 else 0
         cmd = b.cmd
         for w in range(1, self.num_workers):
             cmd[w] = _CMD_STEP
@@ -797,11 +839,19 @@ class MDEPVectorEnv(VectorEnv):
         return self.call("render")
 
     def close_extras(self, **kwargs: Any) -> None:
+        """Close the sub-envs (waiting at most 10 s for each worker) and stop the workers."""
         try:
-            self._command("close", None)
+            msg = pickle.dumps(("close", None))
+            for w in range(1, self.num_workers):
+                self._buf.cmd[w] = _CMD_OTHER
+                self._go[w].release()
+                self._conns[w].send_bytes(msg)
+            self._local.run("close", None)
+            for w in range(1, self.num_workers):
+                self._wait(w, 0.0, timeout_s=10.0)
             for p in self._procs[1:]:
                 p.join(timeout=5.0)
-        except (OSError, RuntimeError):
+        except (OSError, RuntimeError, TimeoutError):
             pass
         finally:
             self._terminate()

@@ -692,3 +692,54 @@ def test_workers_exit_when_the_main_process_dies(tmp_path):
         for pid in (worker, *helpers):  # the processes this test started (worker, forkserver, resource tracker)
             if _running(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+# ---------------------------------------------------------------- wrappers, odd infos, large messages
+
+
+class _Float32Damp(gym.ActionWrapper):
+    """Arithmetic that depends on the action's dtype (float32 * float32 differs from float64)."""
+
+    def action(self, action):
+        return action * np.float32(0.7)
+
+
+class _OddInfo(gym.Wrapper):
+    """Infos Gymnasium batches as object arrays (np.bool_) or that float64 would round (ints > 2**53)."""
+
+    def step(self, action):
+        obs, rew, term, trunc, info = self.env.step(action)
+        info = dict(info, flag=np.bool_(info["beta"] > 0.0), uid=2**60 + 1 + info["step"])
+        return obs, rew, term, trunc, info
+
+
+def _wrapped():
+    return _OddInfo(_Float32Damp(gym.make("MDEP-v0").unwrapped))
+
+
+def test_wrappers_odd_infos_and_float32_actions_match_sync():
+    ours = MDEPVectorEnv(2, num_workers=2, wrappers=[_Float32Damp, _OddInfo])
+    ref = gym.vector.SyncVectorEnv([_wrapped, _wrapped])
+    try:
+        _same_reset(ours.reset(seed=3), ref.reset(seed=3), "reset")
+        for k, batch in enumerate(_batches(1, 12, 2, ours.single_action_space.shape[0])):
+            out = ours.step(batch)
+            _same_step(out, ref.step(batch), f"step {k}")
+            assert out[4]["flag"].dtype == object and out[4]["uid"][0] == 2**60 + 2 + k
+    finally:
+        ours.close()
+        ref.close()
+
+
+def test_large_command_messages_do_not_block():
+    vec = MDEPVectorEnv(2, num_workers=2)
+    try:
+        blob = np.arange(200_000, dtype=np.float64)  # 1.6 MB, far more than a pipe holds
+        done = []
+        t = threading.Thread(target=lambda: done.append(vec.set_attr("blob", blob)), daemon=True)
+        t.start()
+        t.join(timeout=60)
+        assert done, "set_attr with a large value hangs"
+        assert all(np.array_equal(b, blob) for b in vec.get_attr("blob"))
+    finally:
+        vec.close()
