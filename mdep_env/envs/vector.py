@@ -99,9 +99,8 @@ class InfoCodec:
         self.n_keys = len(keys)
         self.n_columns = col
         self._names = frozenset(k[0] for k in keys)
-        self._sub_names = {k[0]: frozenset(s[0] for s in k[3]) for k in keys if k[3]}
         # the common case, an info with exactly the sample's keys and types, in a few C calls
-        self._tops = itemgetter(*(k[0] for k in keys)) if len(keys) > 1 else None
+        self._tops = _tuple_getter([k[0] for k in keys]) if keys else None
         self._subs = tuple(
             (frozenset(s[0] for s in k[3]), _tuple_getter([s[0] for s in k[3]])) if k[3] else None for k in keys
         )
@@ -146,16 +145,16 @@ class InfoCodec:
             present[t, i] = True
             n_found += 1
             if subs:
-                if type(v) is not dict or v.keys() != self._sub_names[key]:
+                if type(v) is not dict or v.keys() != self._subs[t][0]:
                     return self.FULL
                 for sk, sdt, scol in subs:
                     sv = v[sk]
-                    if type(sv) not in _ACCEPT[sdt] or (sdt is not None and sdt.kind == "i" and abs(sv) > _INT_EXACT):
+                    if not _fits(sv, sdt):
                         return self.FULL
                     if sdt is not None:
                         values[scol, i] = sv
             else:
-                if type(v) not in _ACCEPT[dtype] or (dtype is not None and dtype.kind == "i" and abs(v) > _INT_EXACT):
+                if not _fits(v, dtype):
                     return self.FULL
                 if dtype is not None:
                     values[col, i] = v
@@ -198,6 +197,13 @@ class InfoCodec:
 
 
 _MISSING = object()
+
+
+def _fits(value: Any, dtype: np.dtype | None) -> bool:
+    """Whether ``value`` travels exactly in a float64 column batched as ``dtype``."""
+    if type(value) not in _ACCEPT[dtype]:
+        return False
+    return dtype is None or dtype.kind != "i" or abs(value) <= _INT_EXACT
 
 
 def _tuple_getter(keys: list[str]):
@@ -280,8 +286,8 @@ class _Block:
 
     def _step(self) -> list | None:
         b = self.buf
-        act, obs, rew, term, trunc, values, present = b.act, b.obs, b.rew, b.term, b.trunc, b.values, b.present
-        codec = self.codec
+        act = b.act
+        f32 = b.act_f32[0] == 1
         extras = None
         for j, env in enumerate(self.envs):
             i = self.lo + j
@@ -290,24 +296,31 @@ class _Block:
                 o, info = env.reset()
                 r, te, tr = 0.0, False, False
             else:
-                o, r, te, tr, info = env.step(act[i] if self.buf.act_f32[0] == 0 else act[i].astype(np.float32))
+                o, r, te, tr, info = env.step(act[i].astype(np.float32) if f32 else act[i])
                 if self.same_step and (te or tr):
                     final = {"final_obs": o, "final_info": info}
                     o, info = env.reset()
             self.needs_reset[j] = te or tr
-            obs[i] = o
-            rew[i] = r
-            term[i] = te
-            trunc[i] = tr
-            ex = codec.encode(info, i, values, present)
-            if ex is not None or final is not None:
+            extra = self._store(i, o, r, te, tr, info, final)
+            if extra is not None:
                 if extras is None:
                     extras = []
-                extras.append((i, final, info if ex is InfoCodec.FULL else ex, ex is InfoCodec.FULL))
+                extras.append(extra)
         return extras
 
-    def reset(self, seeds: Sequence[int | None], options: dict[str, Any] | None, mask: np.ndarray) -> list:
+    def _store(self, i: int, obs, rew: float, term: bool, trunc: bool, info: dict, final: dict | None):
+        """Write sub-env ``i``'s results; return its ``(i, final, info or extra keys, full)`` to pickle, or None."""
         b = self.buf
+        b.obs[i] = obs
+        b.rew[i] = rew
+        b.term[i] = term
+        b.trunc[i] = trunc
+        ex = self.codec.encode(info, i, b.values, b.present)
+        if ex is None and final is None:
+            return None
+        return i, final, info if ex is InfoCodec.FULL else ex, ex is InfoCodec.FULL
+
+    def reset(self, seeds: Sequence[int | None], options: dict[str, Any] | None, mask: np.ndarray) -> list:
         extras = []
         for j, env in enumerate(self.envs):
             i = self.lo + j
@@ -315,12 +328,9 @@ class _Block:
                 continue
             o, info = env.reset(seed=seeds[i], options=options)
             self.needs_reset[j] = False
-            b.obs[i] = o
-            b.rew[i] = 0.0
-            b.term[i] = b.trunc[i] = False
-            ex = self.codec.encode(info, i, b.values, b.present)
-            if ex is not None:
-                extras.append((i, None, info if ex is InfoCodec.FULL else ex, ex is InfoCodec.FULL))
+            extra = self._store(i, o, 0.0, False, False, info, None)
+            if extra is not None:
+                extras.append(extra)
         return extras
 
     def run(self, cmd: str, arg: Any) -> Any:
@@ -374,7 +384,7 @@ def _acquire(sem, spin_s: float, alive=None, timeout_s: float | None = None) -> 
             raise TimeoutError
 
 
-def _worker(conn, parent_conn, w: int, lo: int, hi: int, env_kwargs, buffers, codec, mode, go, done, spin_s) -> None:
+def _worker(conn, parent_conn, w: int, lo: int, hi: int, make, buffers, codec, mode, go, done, spin_s) -> None:
     """Step sub-envs ``lo..hi-1`` on command until told to close."""
     # Ctrl-C reaches the whole process group: the main process handles it (and keeps the
     # workers in step); a worker that died of it would break the vector env
@@ -392,7 +402,7 @@ def _worker(conn, parent_conn, w: int, lo: int, hi: int, env_kwargs, buffers, co
         conn.send_bytes(msg)
 
     try:
-        block = _Block(w, lo, hi, env_kwargs, buffers, codec, mode)
+        block = _Block(w, lo, hi, make, buffers, codec, mode)
     except Exception as exc:  # noqa: BLE001 - reported to the main process
         answer("error", _portable(exc))
         return
@@ -423,7 +433,7 @@ def _worker(conn, parent_conn, w: int, lo: int, hi: int, env_kwargs, buffers, co
 
 
 def _portable(exc: BaseException) -> tuple[BaseException, str]:
-    """The exception (or a RuntimeError with its text, when it does not pickle) and its traceback."""
+    """The exception (or a RuntimeError with its text, when it does not survive pickling) and its traceback."""
     tb = traceback.format_exc()
     try:
         pickle.loads(pickle.dumps(exc))  # some exceptions pickle but do not unpickle
@@ -668,8 +678,8 @@ class MDEPVectorEnv(VectorEnv):
                 raise r.exc
         return replies
 
-    def _command(self, name: str, arg: Any) -> list[Any]:
-        self._check_open()
+    def _send(self, name: str, arg: Any) -> None:
+        """Give every worker process a command other than a step."""
         msg = pickle.dumps((name, arg))
         cmd = self._buf.cmd
         for w in range(1, self.num_workers):
@@ -682,6 +692,10 @@ class MDEPVectorEnv(VectorEnv):
             except OSError as exc:
                 self._terminate()
                 raise RuntimeError(f"MDEPVectorEnv worker {w} is gone ({exc!r}); the vector env is closed") from None
+
+    def _command(self, name: str, arg: Any) -> list[Any]:
+        self._check_open()
+        self._send(name, arg)
         return self._gather(range(1, self.num_workers), lambda: self._local.run(name, arg), self._spin_s)
 
     def _check_open(self) -> None:
@@ -704,7 +718,7 @@ class MDEPVectorEnv(VectorEnv):
             raise ValueError(f"seed = {seed!r} is invalid; allowed None, an int, or a list of num_envs = {n} ints")
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        elif isinstance(seed, (int, np.integer)):
             seeds = [int(seed) + i for i in range(n)]
         else:
             seeds = list(seed)
@@ -841,11 +855,7 @@ class MDEPVectorEnv(VectorEnv):
     def close_extras(self, **kwargs: Any) -> None:
         """Close the sub-envs (waiting at most 10 s for each worker) and stop the workers."""
         try:
-            msg = pickle.dumps(("close", None))
-            for w in range(1, self.num_workers):
-                self._buf.cmd[w] = _CMD_OTHER
-                self._go[w].release()
-                self._conns[w].send_bytes(msg)
+            self._send("close", None)
             self._local.run("close", None)
             for w in range(1, self.num_workers):
                 self._wait(w, 0.0, timeout_s=10.0)
