@@ -8,8 +8,6 @@ reward. No physics is computed here.
 
 from __future__ import annotations
 
-import copy
-import copyreg
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
@@ -19,10 +17,19 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from mdep_env.envs.config import (
+    _CONTROL_FIELD,
+    ACTION_NAMES,
+    ENV_DEFAULTS,
+    RANDOMIZATION_KEYS,
+    _env_options,
+    _randomization,
+    load_env_scenario,
+)
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
-from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, Section, build_scenario, load_scenario
+from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario
 
 __all__ = [
     "ACTION_NAMES",
@@ -32,47 +39,6 @@ __all__ = [
     "load_env_scenario",
     "observation_names",
 ]
-
-ACTION_NAMES: tuple[str, ...] = ("power_fraction", "cutoff_ratio", "focus_ratio")
-"""The three ground controls, in action-vector order (fixed ones are dropped)."""
-
-_CONTROL_FIELD = {
-    "power_fraction": "launch.power_fraction",
-    "cutoff_ratio": "ground_mirror.cutoff_ratio",
-    "focus_ratio": "launch.focus_ratio",
-}
-
-ENV_DEFAULTS: dict[str, Any] = {
-    "control_interval_s": None,  # None: t_F / 100
-    "clip_actions": False,
-    "telemetry_delay": False,
-    "spectrum_bins": 8,
-    "reward_scale": None,  # None: 1 / beta_ref
-    "thermal_penalty": 1.0,
-    "failure_penalty": 0.0,
-    "energy_cost": 0.0,
-    "fixed": None,
-    "power_fraction_range": [0.0, 1.0],
-    "cutoff_ratio_range": [0.3, 1.0],
-    "focus_defocus_max": None,  # None: 4 phi d_S / d_DE
-    "info_ledger": "end",
-}
-"""The ``env`` section: every option with its default (see :class:`MDEPEnv`)."""
-
-RANDOMIZATION_KEYS: tuple[str, ...] = ("reflectance", "absorptance", "q0", "payload_ratio")
-"""Keys of the ``randomization`` section (see :class:`MDEPEnv`)."""
-
-_EXTRA_SECTIONS = ("env", "randomization", "thermal")
-
-
-def _reduce_section(sec: Section):
-    return Section, (dict(sec._values),)
-
-
-# WORKAROUND (remove when scenario.Section is picklable): Section.__getattr__ recurses when
-# pickle/deepcopy look up __setstate__ on an instance whose _values is not set yet, so a Scenario
-# (held by the env and the Simulator) cannot be pickled. This reducer rebuilds it from its values.
-copyreg.pickle(Section, _reduce_section)
 
 # scenario fields the thermal model depends on (sail area, band edges, sail optics)
 _THERMAL_KEYS = {
@@ -105,200 +71,6 @@ _INV_LN16 = 1.0 / math.log(16.0)
 
 # history row layout (one row per control-interval boundary)
 _H_T, _H_Q, _H_B, _H_G, _H_TK, _H_TPK, _H_P, _H_N, _H_SPEC = range(9)
-
-
-# ---------------------------------------------------------------- configuration
-
-
-def load_env_scenario(
-    scenario: str | Mapping[str, Any] | Scenario = "mdep_default",
-    overrides: Mapping[str, Any] | None = None,
-) -> Scenario:
-    """Load a scenario and apply dotted overrides, including ``env.*``, ``randomization.*`` and ``thermal.*``.
-
-    Physical keys (``laser.power_W``...) are validated by :func:`mdep_env.scenario.load_scenario`;
-    the ``env`` and ``randomization`` values are validated when the env is built.
-    """
-    phys: dict[str, Any] = {}
-    extra: dict[str, Any] = {}
-    for key, value in (overrides or {}).items():
-        if not isinstance(key, str):
-            raise ScenarioError(f"override key {key!r} must be a dotted string such as 'laser.power_W'")
-        sec = key.split(".", 1)[0]
-        if sec in _EXTRA_SECTIONS:
-            if "." not in key:
-                raise ScenarioError(f"override key {key!r} needs a field, e.g. '{sec}.<field>'")
-            extra[key] = value
-        else:
-            phys[key] = value
-    s = load_scenario(scenario, phys or None)
-    if not extra:
-        return s
-    data = s.to_dict()
-    for key, value in extra.items():
-        sec, fld = key.split(".", 1)
-        body = data.get(sec)
-        if body is None:
-            body = {}
-        elif not isinstance(body, Mapping):
-            raise ScenarioError(f"section {sec!r} must be a mapping, got {type(body).__name__}")
-        body = dict(body)
-        body[fld] = copy.deepcopy(value)
-        data[sec] = body
-    return build_scenario(data, name=s.name)
-
-
-def _bad(path: str, value: Any, allowed: str) -> ScenarioError:
-    return ScenarioError(f"{path} = {value!r} is out of range; allowed {allowed}")
-
-
-def _as_float(
-    path: str, value: Any, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False
-) -> float:
-    lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-    allowed = f"{lb}{lo:g}, {hi:g}{rb}"
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating, str)):
-        raise ScenarioError(f"{path} = {value!r} must be a number; allowed {allowed}")
-    try:
-        x = float(value)
-    except ValueError:
-        raise ScenarioError(f"{path} = {value!r} must be a number; allowed {allowed}") from None
-    if not math.isfinite(x) or x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi):
-        raise _bad(path, value, allowed)
-    return x
-
-
-def _as_bool(path: str, value: Any) -> bool:
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    raise ScenarioError(f"{path} = {value!r} must be a boolean (true/false)")
-
-
-def _as_int(path: str, value: Any, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ScenarioError(f"{path} = {value!r} must be an integer; allowed [{lo}, {hi}]")
-    if not lo <= int(value) <= hi:
-        raise _bad(path, value, f"[{lo}, {hi}]")
-    return int(value)
-
-
-def _as_range(path: str, value: Any, lo: float, hi: float) -> tuple[float, float]:
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 2:
-        raise ScenarioError(f"{path} = {value!r} must be a pair [low, high] within [{lo:g}, {hi:g}]")
-    a = _as_float(f"{path}[0]", value[0], lo, hi)
-    b = _as_float(f"{path}[1]", value[1], lo, hi)
-    if not a < b:
-        raise ScenarioError(
-            f"{path} = {value!r} must have low < high (a constant control belongs in env.fixed)"
-        )
-    return a, b
-
-
-def _env_options(s: Scenario, kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate the ``env`` section merged with keyword options."""
-    raw = s.extra.get("env") or {}
-    if not isinstance(raw, Mapping):
-        raise ScenarioError(f"section 'env' must be a mapping, got {type(raw).__name__}")
-    for src in (raw, kwargs):
-        unknown = sorted(set(src) - set(ENV_DEFAULTS))
-        if unknown:
-            raise ScenarioError(f"unknown env option(s) {unknown}; known: {', '.join(ENV_DEFAULTS)}")
-    o = {**ENV_DEFAULTS, **raw, **kwargs}
-    t_f = s.launch.t_final_s
-    out: dict[str, Any] = {}
-    dt = o["control_interval_s"]
-    out["control_interval_s"] = (
-        t_f / 100.0 if dt is None else _as_float("env.control_interval_s", dt, 0.0, t_f, lo_open=True)
-    )
-    if t_f / out["control_interval_s"] > 1e6:
-        raise _bad(
-            "env.control_interval_s", dt, f"[{t_f / 1e6:g}, {t_f:g}] s (at most 1e6 steps per episode)"
-        )
-    out["clip_actions"] = _as_bool("env.clip_actions", o["clip_actions"])
-    out["telemetry_delay"] = _as_bool("env.telemetry_delay", o["telemetry_delay"])
-    out["spectrum_bins"] = _as_int("env.spectrum_bins", o["spectrum_bins"], 1, 64)
-    rs = o["reward_scale"]
-    out["reward_scale"] = None if rs is None else _as_float("env.reward_scale", rs, 0.0, 1e12, lo_open=True)
-    out["thermal_penalty"] = _as_float("env.thermal_penalty", o["thermal_penalty"], 0.0, 1e6)
-    out["failure_penalty"] = _as_float("env.failure_penalty", o["failure_penalty"], 0.0, 1e6)
-    out["energy_cost"] = _as_float("env.energy_cost", o["energy_cost"], 0.0, 1e6)
-    out["power_fraction_range"] = _as_range("env.power_fraction_range", o["power_fraction_range"], 0.0, 1.0)
-    out["cutoff_ratio_range"] = _as_range("env.cutoff_ratio_range", o["cutoff_ratio_range"], 0.0, 10.0)
-    fd = o["focus_defocus_max"]
-    out["focus_defocus_max"] = (
-        None if fd is None else _as_float("env.focus_defocus_max", fd, 0.0, 0.5, lo_open=True)
-    )
-    led = o["info_ledger"]
-    if led not in ("step", "end", "none"):
-        raise ScenarioError(f"env.info_ledger = {led!r} is not allowed; allowed one of 'step', 'end', 'none'")
-    out["info_ledger"] = led
-    fixed = o["fixed"]
-    if fixed is None:
-        fixed = {}
-    elif isinstance(fixed, (list, tuple)):
-        fixed = {name: None for name in fixed}
-    elif not isinstance(fixed, Mapping):
-        raise ScenarioError(
-            f"env.fixed = {fixed!r} must be a mapping {{control: value or null}} or a list of controls; "
-            f"controls: {', '.join(ACTION_NAMES)}"
-        )
-    for name in fixed:
-        if name not in ACTION_NAMES:
-            raise ScenarioError(f"env.fixed has unknown control {name!r}; allowed {', '.join(ACTION_NAMES)}")
-    out["fixed"] = dict(fixed)
-    return out
-
-
-def _randomization(
-    raw: Any, s: Scenario, where: str = "randomization"
-) -> dict[str, tuple[str, float, float]]:
-    """Validate a randomization mapping: key -> ("rel", 1 - x, 1 + x) or ("abs", lo, hi)."""
-    if raw is None:
-        return {}
-    if not isinstance(raw, Mapping):
-        raise ScenarioError(f"{where} must be a mapping with keys {', '.join(RANDOMIZATION_KEYS)}")
-    unknown = sorted(set(raw) - set(RANDOMIZATION_KEYS))
-    if unknown:
-        raise ScenarioError(f"unknown {where} key(s) {unknown}; known: {', '.join(RANDOMIZATION_KEYS)}")
-    abs_range = {
-        "reflectance": (0.0, 2.0),
-        "absorptance": (0.0, 1.0),
-        "q0": (0.0, 1e16),
-        "payload_ratio": (0.0, 1e3),
-    }
-    out: dict[str, tuple[str, float, float]] = {}
-    for key, val in raw.items():
-        path = f"{where}.{key}"
-        if val is None:
-            continue
-        if isinstance(val, Sequence) and not isinstance(val, str):
-            lo, hi = abs_range[key]
-            if len(val) != 2:
-                raise ScenarioError(f"{path} = {val!r} must be a pair [low, high] within [{lo:g}, {hi:g}]")
-            a = _as_float(f"{path}[0]", val[0], lo, hi)
-            b = _as_float(f"{path}[1]", val[1], lo, hi)
-            if a > b:
-                raise ScenarioError(f"{path} = {val!r} must have low <= high")
-            if key == "q0" and a == 0.0:
-                raise _bad(f"{path}[0]", val[0], "(0, 1e16] m")
-            out[key] = ("abs", a, b)
-        else:
-            x = _as_float(path, val, 0.0, 1.0, hi_open=True)
-            if x > 0.0:
-                out[key] = ("rel", 1.0 - x, 1.0 + x)
-    if "absorptance" in out and not _has_absorptance(s):
-        raise ScenarioError(
-            f"{where}.absorptance needs a sail with an absorptance: a 'thermal' section with model 'band', "
-            "or sail.mirror 'constant' or 'band'"
-        )
-    return out
-
-
-def _has_absorptance(s: Scenario) -> bool:
-    th = s.extra.get("thermal")
-    if "thermal" in s.extra and (th or {}).get("model", "band") == "band":
-        return True
-    return s.sail.mirror in ("constant", "band")
 
 
 # ---------------------------------------------------------------- physics set-up (through the facade)
