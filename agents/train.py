@@ -1,124 +1,86 @@
 """Train PPO on an MDEP env from an rl-zoo3-style YAML file.
 
     python -m agents.train --config configs/ppo/default.yaml [--out runs/NAME] [--seed 0]
-                           [--n-timesteps N] [--resume runs/NAME/checkpoints/rl_model_200000_steps.zip]
-                           [--tensorboard] [--no-progress]
+                           [--n-timesteps N] [--resume runs/NAME/model.zip] [--force]
+                           [--tensorboard] [--verbose {0,1,2}] [--progress {auto,bar,lines,none}]
 
-The YAML file has one top-level key per env id, as in rl-zoo3 (``MDEP-v0``,
-``MDEP-Randomized-v0``...), holding ``n_envs``, ``n_timesteps``, ``policy``, PPO keyword
-arguments, ``normalize`` (bool or a ``"dict(...)"`` string), ``policy_kwargs`` (a
-``"dict(...)"`` string), ``env_kwargs`` and ``env_wrapper`` (rl-zoo3's syntax: a dotted
-class name, or a list of ``{dotted name: kwargs}``). A second top-level key ``agents``,
-which rl-zoo3 ignores, holds this script's settings (seed, vec_env, eval and checkpoint
-frequencies in env steps, eval env id, n_eval_episodes). The first key that is a registered
-MDEP id is the training env (``--env`` picks another).
+The config format (rl-zoo3's, plus an ``agents`` key) is described in :mod:`agents.train_config`
+and docs/training.md. The run folder gets ``model.zip`` (the last model), ``vecnormalize.npz``
+(its normalisation statistics), ``best_model.zip`` and ``best_vecnormalize.npz`` (EvalCallback's
+best), ``config.yaml`` (the config used), ``meta.json`` (status, timesteps, wall time, the
+segments of a resumed run), ``progress.csv`` (SB3's logger), ``monitor/vec.monitor.csv``
+(training episodes), ``evaluations.npz``, ``checkpoints/`` (by env steps and by wall time),
+``tb/`` (with ``--tensorboard``) and ``learning_curve.png``.
 
-The run folder gets ``model.zip`` (the last model), ``best_model.zip`` (EvalCallback) with
-``best_vecnormalize.pkl`` (its statistics), ``vecnormalize.pkl``, ``config.yaml`` (the config used,
-with the resolved settings), ``meta.json`` (timesteps, wall time, steps/s), ``monitor/`` (episode returns),
-``evaluations.npz``, ``checkpoints/`` and ``learning_curve.png``.
+SIGINT or SIGTERM stops the run at the next env step and saves the model, statistics and
+meta.json (``status: interrupted``); ``--resume RUN/model.zip`` continues it in the same folder,
+appending to progress.csv, the monitor file and evaluations.npz. A folder in use is locked
+(``.lock``); a folder that holds a run is not overwritten without ``--force``.
+
+Model zips and checkpoints are SB3 files that contain pickled objects: SB3's own ``PPO.load``
+can execute code from them, so they must come from a trusted source. agents.train resumes
+from them without unpickling those objects (:func:`agents.artifacts.load_ppo`).
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
-import importlib
-import json
 import os
 import re
 import shutil
 import sys
 import time
-import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-ZOO_KEYS = {
-    "n_envs",
-    "n_timesteps",
-    "policy",
-    "normalize",
-    "policy_kwargs",
-    "env_kwargs",
-    "env_wrapper",
-    "frame_stack",
-    "callback",
-    "vec_env_wrapper",
-}
-AGENT_DEFAULTS: dict[str, Any] = {
-    "seed": 0,
-    "vec_env": "dummy",  # "dummy" (one process), "subproc" (n_envs worker processes) or "mdep" (MDEPVectorEnv)
-    "eval_env": None,  # None: the training env id
-    "eval_freq": 20000,  # env steps (divided by n_envs for the callback)
-    "n_eval_episodes": 10,
-    "checkpoint_freq": 100000,  # env steps
-    "device": "cpu",
-}
+from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_ppo, write_checksums
+from agents.literals import LiteralError
+from agents.run_folder import (
+    RunFolderError,
+    RunLock,
+    clear_previous_run,
+    copy_history,
+    make_vec_monitor,
+    previous_run,
+    progress_csv_format,
+    read_evaluations,
+    write_json_atomic,
+)
+from agents.train_config import (
+    AGENT_DEFAULTS,
+    ConfigError,
+    env_kwargs,
+    load_config,
+    make_wrapper,
+    normalize_kwargs,
+    ppo_kwargs,
+    wrapper_spec,
+)
 
+__all__ = [
+    "AGENT_DEFAULTS",
+    "ConfigError",
+    "load_config",
+    "main",
+    "make_env",
+    "make_wrapper",
+    "normalize_kwargs",
+    "plot_learning_curve",
+    "ppo_kwargs",
+    "ship",
+    "train",
+    "wrapper_spec",
+]
 
-def _eval_dict(text: Any) -> Any:
-    """rl-zoo3 writes dicts as strings: "dict(net_arch=[64, 64])"."""
-    if not isinstance(text, str):
-        return text
-    import torch.nn as nn  # noqa: F401  (activation_fn=nn.Tanh in policy_kwargs)
-
-    return eval(text, {"dict": dict, "nn": nn, "__builtins__": {}})  # noqa: S307 - config files are trusted
-
-
-def _import(dotted: str):
-    mod, _, name = dotted.rpartition(".")
-    return getattr(importlib.import_module(mod), name)
-
-
-def load_config(path: str | Path, env_id: str | None = None) -> tuple[str, dict[str, Any], dict[str, Any]]:
-    """Return (env id, zoo hyper-parameters, agent settings) of a YAML file."""
-    import mdep_env.envs.registration as reg
-
-    with open(path) as fh:
-        data = yaml.safe_load(fh) or {}
-    if env_id is None:
-        ids = [k for k in data if k in reg.ENV_IDS]
-        if not ids:
-            raise ValueError(f"{path}: no top-level key is an MDEP env id ({', '.join(reg.ENV_IDS)})")
-        env_id = ids[0]
-    if env_id not in data:
-        raise ValueError(f"{path}: no top-level key {env_id!r}")
-    hp = dict(data[env_id])
-    agent = {**AGENT_DEFAULTS, **(data.get("agents") or {})}
-    unknown = set(agent) - set(AGENT_DEFAULTS)
-    if unknown:
-        raise ValueError(f"{path}: unknown 'agents' keys {sorted(unknown)}; known {sorted(AGENT_DEFAULTS)}")
-    return env_id, hp, agent
-
-
-def wrapper_spec(hp: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
-    """rl-zoo3 env_wrapper -> [(dotted class name, kwargs)]."""
-    w = hp.get("env_wrapper")
-    if w is None:
-        return []
-    if isinstance(w, str):
-        return [(w, {})]
-    out = []
-    for item in w:
-        if isinstance(item, str):
-            out.append((item, {}))
-        else:
-            ((name, kw),) = item.items()
-            out.append((name, dict(kw or {})))
-    return out
-
-
-def make_wrapper(spec: list[tuple[str, dict[str, Any]]]):
-    """The wrappers of a spec as one picklable callable (None for none)."""
-    if not spec:
-        return None
-    from agents.vec_env import WrapperChain
-
-    return WrapperChain([(_import(n), kw) for n, kw in spec])
+# errors that are the user's (a one-line message and exit code 2 at the command line)
+USER_ERRORS = (ConfigError, LiteralError, RunFolderError, UnsafeFileError, ChecksumError, FileNotFoundError)
+EXIT_CODES = {"SIGINT": 130, "SIGTERM": 143}  # the shell's 128 + signal number
+PROGRESS_MODES = ("auto", "bar", "lines", "none")
 
 
 def make_env(
@@ -127,58 +89,44 @@ def make_env(
     seed: int,
     hp: dict[str, Any],
     vec_env: str = "dummy",
-    monitor_dir: str | None = None,
+    monitor_file: str | Path | None = None,
     wrapper_overrides: dict[str, Any] | None = None,
+    append_monitor: bool = False,
 ):
+    """The SB3 VecEnv of a config, wrapped in a VecMonitor (writing ``monitor_file`` if given)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     spec = wrapper_spec(hp)
     if wrapper_overrides is not None:
         spec = [(n, {**kw, **wrapper_overrides}) for n, kw in spec]
-    env_kwargs = _eval_dict(hp.get("env_kwargs")) or {}
+    kwargs = env_kwargs(hp)
     if vec_env == "mdep":
-        from stable_baselines3.common.vec_env import VecMonitor
-
         from agents.vec_env import MDEPSB3VecEnv
 
         wrap = make_wrapper(spec)
-        venv = MDEPSB3VecEnv(env_id, n_envs, env_kwargs=env_kwargs, wrappers=[wrap] if wrap else [])
+        venv = MDEPSB3VecEnv(env_id, n_envs, env_kwargs=kwargs, wrappers=[wrap] if wrap else [])
         venv.seed(seed)
-        filename = str(Path(monitor_dir) / "vec") if monitor_dir is not None else None
-        return VecMonitor(venv, filename=filename)
-    if vec_env not in ("dummy", "subproc"):
-        raise ValueError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'dummy', 'subproc', 'mdep'")
-    return make_vec_env(
-        f"mdep_env:{env_id}",
-        n_envs=n_envs,
-        seed=seed,
-        env_kwargs=env_kwargs,
-        monitor_dir=monitor_dir,
-        wrapper_class=make_wrapper(spec),
-        vec_env_cls=SubprocVecEnv if vec_env == "subproc" else DummyVecEnv,
-    )
+    elif vec_env in ("dummy", "subproc"):
+        venv = make_vec_env(
+            f"mdep_env:{env_id}",
+            n_envs=n_envs,
+            seed=seed,
+            env_kwargs=kwargs,
+            wrapper_class=make_wrapper(spec),
+            vec_env_cls=SubprocVecEnv if vec_env == "subproc" else DummyVecEnv,
+        )
+    else:
+        raise ConfigError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'dummy', 'subproc', 'mdep'")
+    if monitor_file is None:
+        import warnings
 
+        from stable_baselines3.common.vec_env import VecMonitor
 
-def ppo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
-    kw = {k: v for k, v in hp.items() if k not in ZOO_KEYS}
-    for key in ("learning_rate", "clip_range"):
-        v = kw.get(key)
-        if isinstance(v, str) and v.startswith("lin_"):  # rl-zoo3's linear schedule
-            x0 = float(v[4:])
-            kw[key] = lambda p, x0=x0: p * x0
-    if "policy_kwargs" in hp:
-        kw["policy_kwargs"] = _eval_dict(hp["policy_kwargs"])
-    return kw
-
-
-def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
-    n = hp.get("normalize", False)
-    if n is True:
-        return {}
-    if not n:
-        return None
-    return dict(_eval_dict(n))
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
+            return VecMonitor(venv)
+    return make_vec_monitor(venv, Path(monitor_file), append_monitor)
 
 
 def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
@@ -189,12 +137,13 @@ def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
     import matplotlib.pyplot as plt
 
     xs, ys = [], []
-    for f in sorted((run_dir / "monitor").glob("*.monitor.csv")):
+    files = sorted((run_dir / "monitor").glob("*.monitor.csv"))
+    for f in files:
         rows = np.genfromtxt(f, delimiter=",", skip_header=2, ndmin=2)
         if rows.size == 0:
             continue
-        # r, l, t: order the episodes by wall time, cumulate lengths per env
-        xs.append(np.cumsum(rows[:, 1]) * len(list((run_dir / "monitor").glob("*.monitor.csv"))))
+        # r, l, t; one file of all envs (VecMonitor): the cumulated lengths are the env steps
+        xs.append(np.cumsum(rows[:, 1]) * len(files))
         ys.append(rows[:, 0])
     fig, ax = plt.subplots(figsize=(7, 4))
     if xs:
@@ -206,12 +155,11 @@ def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
         ym = np.convolve(y, np.ones(w) / w, mode="valid")
         ax.plot(x, y, ".", ms=1, alpha=0.2, color="C0")
         ax.plot(x[w - 1 :], ym, color="C0", label=f"training episodes (env return, mean of {w})")
-    ev = run_dir / "evaluations.npz"
-    if ev.exists():
-        d = np.load(ev)
-        r = d["results"]
+    ev = read_evaluations(run_dir / "evaluations.npz")
+    if ev is not None:
+        r = ev["results"]
         ax.errorbar(
-            d["timesteps"],
+            ev["timesteps"],
             r.mean(axis=1),
             yerr=r.std(axis=1),
             color="C1",
@@ -231,8 +179,76 @@ def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
     return out
 
 
+def checkpoint_stats(ckpt: Path) -> Path:
+    """The normalisation statistics saved with a model zip (``rl_model_<n>_steps.zip``, ``model.zip``...)."""
+    m = re.search(r"(.*)_(\d+)_steps\.zip$", ckpt.name)
+    if m:
+        npz = ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.npz")
+    elif ckpt.name == "best_model.zip":
+        npz = ckpt.with_name("best_vecnormalize.npz")
+    else:
+        npz = ckpt.with_name("vecnormalize.npz")
+    if npz.exists():
+        return npz
+    pkl = npz.with_suffix(".pkl")
+    if pkl.exists():
+        raise UnsafeFileError(
+            f"{pkl} is a pickle (loading it can run code) and is not read; if you trust it, convert it once: "
+            f"python -m agents.artifacts convert {pkl} {npz}"
+        )
+    raise FileNotFoundError(f"--resume {ckpt}: its normalisation statistics {npz} do not exist")
+
+
+def _run_of_checkpoint(ckpt: Path) -> Path:
+    return ckpt.parent.parent if ckpt.parent.name == "checkpoints" else ckpt.parent
+
+
+def _seed_eval_history(ev_cb, history: dict[str, np.ndarray] | None, n_episodes: int, path: Path) -> None:
+    """Start EvalCallback's lists from an earlier evaluations.npz, so that its rewrite keeps them."""
+    if history is None or len(history["timesteps"]) == 0:
+        return
+    results = history["results"]
+    if results.ndim != 2 or results.shape[1] != n_episodes:
+        raise ConfigError(
+            f"{path} holds evaluations of {results.shape[-1]} episodes; agents.n_eval_episodes is {n_episodes}: "
+            "keep the run's value when resuming"
+        )
+    ev_cb.evaluations_timesteps = [int(t) for t in history["timesteps"]]
+    ev_cb.evaluations_results = [list(map(float, r)) for r in results]
+    ev_cb.evaluations_length = [list(map(int, r)) for r in history["ep_lengths"]]
+    ev_cb.best_mean_reward = float(results.mean(axis=1).max())
+
+
+def _make_logger(run_dir: Path, verbose: int, tensorboard: bool, append: bool):
+    from stable_baselines3.common.logger import DEBUG, INFO, HumanOutputFormat, Logger
+
+    formats = [progress_csv_format(run_dir / "progress.csv", append)]
+    if verbose >= 1:
+        formats.append(HumanOutputFormat(sys.stdout))
+    if tensorboard:
+        try:
+            from stable_baselines3.common.logger import TensorBoardOutputFormat
+            from torch.utils.tensorboard import SummaryWriter  # noqa: F401
+        except ImportError:
+            raise ConfigError("--tensorboard needs the tensorboard package: pip install 'mdep-env[tensorboard]'") from None
+        formats.append(TensorBoardOutputFormat(str(run_dir / "tb")))
+    logger = Logger(folder=str(run_dir), output_formats=formats)
+    logger.set_level(DEBUG if verbose >= 2 else INFO)
+    return logger
+
+
+def _progress_mode(progress: str, progress_bar: bool) -> str:
+    if progress not in PROGRESS_MODES:
+        raise ConfigError(f"progress = {progress!r} is invalid; allowed {', '.join(PROGRESS_MODES)}")
+    if not progress_bar:
+        return "none"
+    if progress == "auto":
+        return "bar" if sys.stdout.isatty() else "lines"
+    return progress
+
+
 def train(
-    config: str | Path,
+    config: str | Path | dict[str, Any],
     out: str | Path | None = None,
     env_id: str | None = None,
     seed: int | None = None,
@@ -243,14 +259,65 @@ def train(
     verbose: int = 1,
     max_minutes: float | None = None,
     vec_env: str | None = None,
+    *,
+    force: bool = False,
+    progress: str = "auto",
+    progress_every_steps: int | None = None,
+    progress_every_s: float | None = 30.0,
+    checkpoint_minutes: float | None = None,
+    report: Callable[[dict[str, Any]], Any] | None = None,
+    report_every_steps: int | None = None,
+    callbacks: list | None = None,
+    handle_signals: bool = True,
 ) -> Path:
+    """Train (or continue) one PPO run; return its run folder (``meta.json`` there records the results).
+
+    Parameters
+    ----------
+    config
+        An rl-zoo3-style YAML file, or the dict it parses to (Ray Tune trials pass modified dicts).
+    out
+        The run folder (default: the resumed checkpoint's run folder, else ``runs/<config>-<time>``).
+        It is locked while training; if it holds a run, ``force`` is needed to overwrite it.
+    resume
+        A model zip (``RUN/model.zip``, ``RUN/checkpoints/rl_model_<n>_steps.zip``) to continue. Its
+        normalisation statistics are the ``.npz`` beside it. Into another folder than the checkpoint's
+        run, the source run's histories are copied first, so the new folder holds the whole history.
+    n_timesteps
+        Total env steps (also on resume: the run stops at this total).
+    verbose
+        0: CSV log only; 1: SB3's logger table on stdout after every update; 2: also debug records.
+    progress
+        ``auto`` (a bar on a terminal, plain lines otherwise), ``bar``, ``lines`` or ``none``
+        (``progress_bar=False`` is ``none``). Lines every ``progress_every_steps`` env steps and/or
+        ``progress_every_s`` seconds.
+    checkpoint_minutes
+        Wall time between checkpoints (overrides ``agents.checkpoint_minutes``); step checkpoints
+        every ``agents.checkpoint_freq`` env steps as well.
+    report
+        ``report(dict) -> bool | None``, called after every evaluation and every ``report_every_steps``
+        env steps (keys in :class:`agents.callbacks.ReportHook`); returning ``False`` stops the run
+        (``status: stopped``). For Ray Tune: ``lambda r: tune.report(r)``.
+    callbacks
+        Extra SB3 callbacks.
+    handle_signals
+        Turn SIGINT/SIGTERM into a clean stop (only possible in the main thread).
+
+    Returns
+    -------
+    Path
+        The run folder. ``meta.json["status"]`` is ``finished``, ``interrupted`` (with ``signal``),
+        ``stopped`` (by ``report``), ``time_limit`` (``max_minutes``) or ``failed`` (an exception,
+        re-raised after saving).
+    """
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
     import mdep_env  # noqa: F401
+    from agents.callbacks import CheckpointSaver, ProgressLines, ReportHook, SaveStatsOnBest, SignalStop, WallClockLimit
 
     env_id, hp, agent = load_config(config, env_id)
     if vec_env is not None:
@@ -258,177 +325,281 @@ def train(
     if seed is not None:
         agent["seed"] = int(seed)
     if n_timesteps is not None:
+        if int(n_timesteps) < 1:
+            raise ConfigError(f"n_timesteps = {n_timesteps} must be an integer >= 1")
         hp["n_timesteps"] = int(n_timesteps)
+    if checkpoint_minutes is not None:
+        if not checkpoint_minutes > 0:
+            raise ConfigError(f"checkpoint_minutes = {checkpoint_minutes} must be > 0")
+        agent["checkpoint_minutes"] = float(checkpoint_minutes)
+    if max_minutes is not None and not max_minutes > 0:
+        raise ConfigError(f"max_minutes = {max_minutes} must be > 0")
+    mode = _progress_mode(progress, progress_bar)
     seed = int(agent["seed"])
-    total = int(float(hp.get("n_timesteps", 1e6)))
-    n_envs = int(hp.get("n_envs", 1))
-    run_dir = Path(out) if out else Path("runs") / f"{Path(config).stem}-{time.strftime('%Y%m%d-%H%M%S')}"
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "monitor").mkdir(exist_ok=True)
-    torch.set_num_threads(1)
-    set_random_seed(seed)
-
-    venv = make_env(env_id, n_envs, seed, hp, agent["vec_env"], monitor_dir=str(run_dir / "monitor"))
-    eval_id = agent["eval_env"] or env_id
-    eval_env = make_env(eval_id, 1, seed + 10_000, hp, "dummy")
-    if agent["vec_env"] == "mdep":
-        from stable_baselines3.common.vec_env import VecMonitor
-
-        # SB3 syncs VecNormalize statistics layer by layer: the eval env needs the same layers
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
-            eval_env = VecMonitor(eval_env)
+    total = int(hp["n_timesteps"])
+    n_envs = int(hp["n_envs"])
     nk = normalize_kwargs(hp)
-    ckpt_dir = run_dir / "checkpoints"
-    if nk is not None:
-        if resume:
-            vn_path = _checkpoint_vecnormalize(Path(resume))
-            venv = VecNormalize.load(str(vn_path), venv)
-            venv.training = True
-        else:
-            venv = VecNormalize(venv, **nk)
-        eval_env = VecNormalize(
-            eval_env, training=False, norm_obs=nk.get("norm_obs", True), norm_reward=False, clip_obs=nk.get("clip_obs", 10.0)
-        )
-
     kw = ppo_kwargs(hp)
-    tb = None
-    if tensorboard:
-        try:
-            import tensorboard  # noqa: F401
 
-            tb = str(run_dir / "tb")
-        except ImportError:
-            print("tensorboard is not installed; no TensorBoard logs", file=sys.stderr)
-    if resume:
-        model = PPO.load(str(resume), env=venv, device=agent["device"], tensorboard_log=tb)
-        done = int(model.num_timesteps)
+    ckpt = None
+    if resume is not None:
+        ckpt = Path(resume)
+        if not ckpt.is_file():
+            raise FileNotFoundError(f"--resume {ckpt}: no such checkpoint file")
+        stats_path = checkpoint_stats(ckpt) if nk is not None else None
+    if out is not None:
+        run_dir = Path(out)
+    elif ckpt is not None:
+        run_dir = _run_of_checkpoint(ckpt)
     else:
-        model = PPO(
-            hp.get("policy", "MlpPolicy"), venv, seed=seed, device=agent["device"], verbose=0, tensorboard_log=tb, **kw
+        stem = Path(config).stem if not isinstance(config, dict) else "run"
+        run_dir = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+    lock = RunLock(run_dir).acquire()
+    venv = eval_env = None
+    try:
+        prev = previous_run(run_dir)
+        same_run = ckpt is not None and _run_of_checkpoint(ckpt).resolve() == run_dir.resolve()
+        if prev is not None and not same_run:
+            if not force:
+                hint = f"--resume {run_dir / 'model.zip'} to continue it, " if ckpt is None else ""
+                raise RunFolderError(
+                    f"run folder {run_dir} holds a run ({prev}, meta.json); "
+                    f"use {hint}--force to overwrite it, or another --out"
+                )
+            clear_previous_run(run_dir)
+        if ckpt is not None and not same_run:
+            copy_history(_run_of_checkpoint(ckpt), run_dir)
+        append = ckpt is not None
+        old_meta = _read_meta(run_dir) if append else {}
+        (run_dir / "monitor").mkdir(exist_ok=True)
+        torch.set_num_threads(1)
+        set_random_seed(seed)
+
+        venv = make_env(
+            env_id, n_envs, seed, hp, agent["vec_env"], monitor_file=run_dir / "monitor" / "vec", append_monitor=append
         )
-        done = 0
+        eval_id = agent["eval_env"] or env_id
+        # SB3 syncs VecNormalize statistics layer by layer: the eval env has the same layers (VecMonitor)
+        eval_env = make_env(eval_id, 1, seed + 10_000, hp, "dummy")
+        if nk is not None:
+            if ckpt is not None:
+                venv = NormalizationStats.load(stats_path).wrap(venv, training=True)
+            else:
+                venv = VecNormalize(venv, **nk)
+            eval_env = VecNormalize(
+                eval_env,
+                training=False,
+                norm_obs=nk.get("norm_obs", True),
+                norm_reward=False,
+                clip_obs=nk.get("clip_obs", 10.0),
+            )
+        verbose = int(verbose)
+        if ckpt is not None:
+            model = load_ppo(ckpt, env=venv, hp={"policy": hp.get("policy", "MlpPolicy"), **kw}, device=agent["device"])
+            done = int(model.num_timesteps)
+        else:
+            policy = hp.get("policy", "MlpPolicy")
+            model = PPO(policy, venv, seed=seed, device=agent["device"], verbose=min(verbose, 1), **kw)
+            done = 0
+        model.set_logger(_make_logger(run_dir, verbose, tensorboard, append))
 
-    used = {env_id: copy.deepcopy(hp), "agents": dict(agent)}
-    used["agents"]["resumed_from"] = str(resume) if resume else None
-    with open(run_dir / "config.yaml", "w") as fh:
-        yaml.safe_dump(used, fh, sort_keys=False)
+        used = {env_id: copy.deepcopy(hp), "agents": dict(agent)}
+        used["agents"]["resumed_from"] = str(ckpt) if ckpt else None
+        with open(run_dir / "config.yaml", "w") as fh:
+            yaml.safe_dump(used, fh, sort_keys=False)
 
-    callbacks = [
-        CheckpointCallback(
-            max(1, int(agent["checkpoint_freq"]) // n_envs),
-            str(ckpt_dir),
-            name_prefix="rl_model",
-            save_vecnormalize=nk is not None,
-        ),
-        EvalCallback(
+        stopper = SignalStop()
+        saver = CheckpointSaver(
+            run_dir / "checkpoints",
+            venv if nk is not None else None,
+            agent["checkpoint_freq"],
+            60.0 * agent["checkpoint_minutes"] if agent["checkpoint_minutes"] else None,
+        )
+        ev_cb = EvalCallback(
             eval_env,
             n_eval_episodes=int(agent["n_eval_episodes"]),
             eval_freq=max(1, int(agent["eval_freq"]) // n_envs),
             log_path=str(run_dir),
             best_model_save_path=str(run_dir),
-            callback_on_new_best=_save_stats_callback(venv, run_dir / "best_vecnormalize.pkl") if nk is not None else None,
+            callback_on_new_best=SaveStatsOnBest(venv, run_dir / "best_vecnormalize.npz") if nk is not None else None,
             deterministic=True,
             verbose=0,
-        ),
-    ]
-    if max_minutes:
-        callbacks.append(WallClockLimit(60.0 * float(max_minutes)))
-    remaining = max(0, total - done)
-    t0 = time.time()
-    model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=not resume, tb_log_name="ppo")
-    wall = time.time() - t0
-    model.save(run_dir / "model.zip")
-    if nk is not None:
-        venv.save(str(run_dir / "vecnormalize.pkl"))
-    steps = int(model.num_timesteps) - done
-    meta = {
+        )
+        if append:
+            _seed_eval_history(ev_cb, read_evaluations(run_dir / "evaluations.npz"), int(agent["n_eval_episodes"]), run_dir)
+        cbs = [stopper, saver, ev_cb]
+        hook = ReportHook(report, total, ev_cb, report_every_steps) if report is not None else None
+        if hook is not None:
+            cbs.append(hook)
+        if mode == "lines":
+            cbs.append(ProgressLines(total, progress_every_steps, progress_every_s))
+        limit = WallClockLimit(60.0 * float(max_minutes)) if max_minutes else None
+        if limit is not None:
+            cbs.append(limit)
+        cbs.extend(callbacks or [])
+
+        segment = {
+            "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+            "timesteps_start": done,
+            "resumed_from": str(ckpt) if ckpt else None,
+        }
+        meta = _meta(env_id, eval_id, hp, agent, n_envs, seed, torch.get_num_threads())
+        meta.update(
+            status="running",
+            pid=os.getpid(),
+            timesteps=done,
+            resumed_from=str(ckpt) if ckpt else None,
+            segments=[*old_meta.get("segments", []), segment],
+        )
+        write_json_atomic(run_dir / "meta.json", meta)
+
+        status, error = "failed", None
+        t0 = time.time()
+        if handle_signals:
+            stopper.install()
+        try:
+            model.learn(
+                max(0, total - done),
+                callback=cbs,
+                progress_bar=mode == "bar",
+                reset_num_timesteps=ckpt is None,
+                tb_log_name="ppo",
+            )
+            status = "finished"
+        except KeyboardInterrupt:  # a second signal, or Ctrl-C with handle_signals=False
+            status = "interrupted"
+            stopper.received = stopper.received or 2
+        except BaseException as exc:
+            error = f"{type(exc).__name__}: {exc}"
+            raise
+        finally:
+            stopper.defer()
+            wall = time.time() - t0
+            if stopper.received is not None:
+                status = "interrupted"
+            elif hook is not None and hook.stopped:
+                status = "stopped"
+            elif limit is not None and limit.reached:
+                status = "time_limit"
+            _save_run(model, venv if nk is not None else None, run_dir)
+            steps = int(model.num_timesteps) - done
+            segment.update(
+                ended=time.strftime("%Y-%m-%d %H:%M:%S"),
+                timesteps_end=int(model.num_timesteps),
+                wall_time_s=wall,
+                status=status,
+            )
+            meta.update(
+                status=status,
+                signal=stopper.signal_name,
+                error=error,
+                timesteps=int(model.num_timesteps),
+                timesteps_this_run=steps,
+                total_timesteps=total,
+                wall_time_s=wall,
+                steps_per_s=steps / wall if wall > 0 else None,
+                finished=time.strftime("%Y-%m-%d %H:%M:%S"),
+                eval_timesteps=[int(t) for t in ev_cb.evaluations_timesteps],
+                eval_return_mean=[float(np.mean(r)) for r in ev_cb.evaluations_results],
+                best_eval_return_mean=float(ev_cb.best_mean_reward) if ev_cb.evaluations_results else None,
+                checkpoints=[str(p) for p in saver.saved],
+            )
+            meta.pop("pid", None)
+            write_json_atomic(run_dir / "meta.json", meta)
+            model.logger.close()
+            stopper.restore()
+        plot_learning_curve(run_dir, f"PPO on {env_id}: {model.num_timesteps} steps, {wall / 60:.1f} min")
+        if verbose and status != "interrupted":
+            print(f"run folder: {run_dir}  ({status}: {steps} steps in {wall:.1f} s, {steps / max(wall, 1e-9):.0f} steps/s)")
+        return run_dir
+    finally:
+        for e in (venv, eval_env):
+            if e is not None:
+                e.close()
+        lock.release()
+
+
+def _save_run(model, venv_norm, run_dir: Path) -> None:
+    """model.zip and vecnormalize.npz, each replaced atomically (a crash while saving keeps the old one)."""
+    tmp = run_dir / "model.tmp.zip"
+    model.save(tmp)
+    tmp.replace(run_dir / "model.zip")
+    if venv_norm is not None:
+        NormalizationStats.from_vecnormalize(venv_norm).save(run_dir / "vecnormalize.npz")
+
+
+def _read_meta(run_dir: Path) -> dict[str, Any]:
+    import json
+
+    p = run_dir / "meta.json"
+    try:
+        return json.loads(p.read_text()) if p.exists() else {}
+    except (json.JSONDecodeError, OSError):
+        return {}
+
+
+def _meta(env_id, eval_id, hp, agent, n_envs, seed, threads) -> dict[str, Any]:
+    return {
         "env_id": env_id,
         "eval_env_id": eval_id,
-        "timesteps": int(model.num_timesteps),
-        "timesteps_this_run": steps,
-        "wall_time_s": wall,
-        "steps_per_s": steps / wall if wall > 0 else None,
         "n_envs": n_envs,
         "vec_env": agent["vec_env"],
         "seed": seed,
         "cpu_count": os.cpu_count(),
-        "torch_threads": torch.get_num_threads(),
+        "torch_threads": threads,
         "wrapper": wrapper_spec(hp),
-        "resumed_from": str(resume) if resume else None,
-        "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
-    with open(run_dir / "meta.json", "w") as fh:
-        json.dump(meta, fh, indent=2)
-    plot_learning_curve(run_dir, f"PPO on {env_id}: {model.num_timesteps} steps, {wall / 60:.1f} min")
-    venv.close()
-    eval_env.close()
-    if verbose:
-        print(f"run folder: {run_dir}  ({steps} steps in {wall:.1f} s, {steps / max(wall, 1e-9):.0f} steps/s)")
-    return run_dir
 
 
-def _save_stats_callback(venv, path: Path):
-    """EvalCallback's callback_on_new_best: save the VecNormalize statistics that go with best_model.zip."""
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class _SaveStats(BaseCallback):
-        def _on_step(self) -> bool:
-            venv.save(str(path))
-            return True
-
-    return _SaveStats()
-
-
-def _wall_clock_callback():
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class _WallClockLimit(BaseCallback):
-        """Stop training (cleanly: the run folder is still written) after ``seconds`` of wall time."""
-
-        def __init__(self, seconds: float) -> None:
-            super().__init__()
-            self.seconds = seconds
-            self.t0 = time.time()
-
-        def _on_training_start(self) -> None:
-            self.t0 = time.time()
-
-        def _on_step(self) -> bool:
-            return time.time() - self.t0 < self.seconds
-
-    return _WallClockLimit
+def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Path:
+    """Copy a run's model, statistics, config, meta and learning curve to ``dest`` and write SHA256SUMS."""
+    run_dir, dest = Path(run_dir), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy(run_dir / model, dest / "model.zip")
+    stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
+    names = ["model.zip"]
+    if (run_dir / stats).exists():
+        shutil.copy(run_dir / stats, dest / "vecnormalize.npz")
+        names.append("vecnormalize.npz")
+    for f in ("config.yaml", "meta.json", "learning_curve.png", "evaluations.npz"):
+        if (run_dir / f).exists():
+            shutil.copy(run_dir / f, dest / f)
+            names.append(f)
+    write_checksums(dest, names)
+    return dest
 
 
-def WallClockLimit(seconds: float):  # noqa: N802 - a class factory (SB3 imported lazily)
-    return _wall_clock_callback()(seconds)
+def _positive(kind):
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a{'n integer' if kind is int else ' number'}") from None
+        if not v > 0 or v == float("inf"):
+            raise argparse.ArgumentTypeError(f"{text} must be > 0")
+        return v
+
+    return parse
 
 
-def _checkpoint_vecnormalize(ckpt: Path) -> Path:
-    """rl_model_<n>_steps.zip -> rl_model_vecnormalize_<n>_steps.pkl (or vecnormalize.pkl next to model.zip)."""
-    m = re.search(r"(.*)_(\d+)_steps\.zip$", ckpt.name)
-    cands = []
-    if m:
-        cands.append(ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl"))
-    cands.append(ckpt.with_name("vecnormalize.pkl"))
-    cands.append(ckpt.parent.parent / "vecnormalize.pkl")
-    for c in cands:
-        if c.exists():
-            return c
-    raise FileNotFoundError(f"no VecNormalize statistics for {ckpt} (looked for {', '.join(map(str, cands))})")
-
-
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", required=True, help="rl-zoo3-style YAML, e.g. configs/ppo/default.yaml")
     ap.add_argument("--env", default=None, help="top-level key (env id) to use; default: the first MDEP id")
-    ap.add_argument("--out", default=None, help="run folder (default runs/<config>-<time>)")
+    ap.add_argument("--out", default=None, help="run folder (default: the resumed run's, else runs/<config>-<time>)")
     ap.add_argument("--seed", type=int, default=None)
-    ap.add_argument("--n-timesteps", type=int, default=None, help="override n_timesteps (total, also on resume)")
-    ap.add_argument("--resume", default=None, help="a checkpoint .zip to continue from")
+    ap.add_argument("--n-timesteps", type=_positive(int), default=None, help="total env steps (also on resume)")
+    ap.add_argument("--resume", default=None, help="a model zip to continue from (RUN/model.zip or a checkpoint)")
+    ap.add_argument("--force", action="store_true", help="overwrite a run folder that holds a run")
     ap.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in <run>/tb (needs tensorboard)")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    ap.add_argument("--max-minutes", type=float, default=None, help="stop cleanly after this wall time")
+    ap.add_argument("--verbose", type=int, choices=(0, 1, 2), default=1, help="0 CSV only, 1 SB3 table on stdout, 2 debug")
+    ap.add_argument("--progress", choices=PROGRESS_MODES, default="auto", help="auto: a bar on a terminal, lines otherwise")
+    ap.add_argument("--no-progress", action="store_true", help="same as --progress none")
+    ap.add_argument("--progress-every-steps", type=_positive(int), default=None, help="progress line every N env steps")
+    ap.add_argument("--progress-every-s", type=_positive(float), default=30.0, help="progress line every S seconds")
+    ap.add_argument("--checkpoint-minutes", type=_positive(float), default=None, help="wall time between checkpoints")
+    ap.add_argument("--max-minutes", type=_positive(float), default=None, help="stop cleanly after this wall time")
     ap.add_argument("--ship", default=None, help="after training, copy model + statistics + config to this folder")
     ap.add_argument(
         "--vec-env",
@@ -436,33 +607,47 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="override agents.vec_env: one process, SB3 SubprocVecEnv, or the parallel MDEPVectorEnv",
     )
-    a = ap.parse_args(argv)
-    run = train(
-        a.config,
-        a.out,
-        a.env,
-        a.seed,
-        a.n_timesteps,
-        a.resume,
-        a.tensorboard,
-        not a.no_progress,
-        max_minutes=a.max_minutes,
-        vec_env=a.vec_env,
-    )
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    try:
+        run = train(
+            a.config,
+            a.out,
+            a.env,
+            a.seed,
+            a.n_timesteps,
+            a.resume,
+            a.tensorboard,
+            not a.no_progress,
+            verbose=a.verbose,
+            max_minutes=a.max_minutes,
+            vec_env=a.vec_env,
+            force=a.force,
+            progress=a.progress,
+            progress_every_steps=a.progress_every_steps,
+            progress_every_s=a.progress_every_s,
+            checkpoint_minutes=a.checkpoint_minutes,
+        )
+    except USER_ERRORS as exc:
+        print(f"agents.train: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("agents.train: interrupted before training started; nothing was saved", file=sys.stderr)
+        return 130
+    meta = _read_meta(run)
+    if meta.get("status") == "interrupted":
+        print(
+            f"agents.train: interrupted by {meta.get('signal')} at {meta.get('timesteps')}/{meta.get('total_timesteps')} "
+            f"steps; saved {run / 'model.zip'}, statistics and meta.json; continue with --resume {run / 'model.zip'}",
+            file=sys.stderr,
+        )
+        return EXIT_CODES.get(meta.get("signal"), 130)
     if a.ship:
         ship(run, a.ship)
     return 0
-
-
-def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Path:
-    """Copy a run's model, statistics, config, meta and learning curve to ``dest`` (the shipped policy)."""
-    run_dir, dest = Path(run_dir), Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    shutil.copy(run_dir / model, dest / "model.zip")
-    for f in ("vecnormalize.pkl", "config.yaml", "meta.json", "learning_curve.png", "evaluations.npz"):
-        if (run_dir / f).exists():
-            shutil.copy(run_dir / f, dest / f)
-    return dest
 
 
 if __name__ == "__main__":

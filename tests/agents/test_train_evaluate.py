@@ -25,13 +25,13 @@ def smoke_run(tmp_path_factory):
 def test_smoke_run_writes_the_run_folder(smoke_run):
     for f in (
         "model.zip",
-        "vecnormalize.pkl",
+        "vecnormalize.npz",
         "config.yaml",
         "meta.json",
         "learning_curve.png",
         "evaluations.npz",
         "best_model.zip",
-        "best_vecnormalize.pkl",
+        "best_vecnormalize.npz",
     ):
         assert (smoke_run / f).exists(), f
     assert list((smoke_run / "checkpoints").glob("rl_model_*_steps.zip"))

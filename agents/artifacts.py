@@ -1,0 +1,392 @@
+"""The files of a run or policy folder, read and written without running code from them.
+
+* Normalisation statistics (SB3's ``VecNormalize``: ``obs_rms``, ``ret_rms``, clip, gamma,
+  epsilon) are an ``.npz`` of plain arrays (:class:`NormalizationStats`), loaded with
+  ``allow_pickle=False``: loading rebuilds a ``VecNormalize`` and sets its statistics. SB3's own
+  ``vecnormalize.pkl`` is a pickle; it is never opened by the loaders (a folder that only has one
+  is refused with the conversion command).
+* SB3 model zips (``model.zip``, ``best_model.zip``, checkpoints) hold cloudpickled objects
+  (policy class, spaces, schedules) next to the weights. SB3's ``PPO.load`` unpickles them, so
+  **a model zip can execute code when loaded and must come from a trusted source**.
+  :func:`load_ppo` instead hands SB3 a rebuilt replacement for every pickled entry
+  (``custom_objects``, which SB3 uses without unpickling) and SB3 loads the weights with
+  ``torch.load(weights_only=True)``; an entry it cannot rebuild is refused. This narrows the
+  exposure to torch's restricted weights unpickler; it does not make a hostile zip harmless
+  to other tools (``PPO.load``, rl-zoo3), so keep trusting only zips you know.
+* A shipped policy folder carries ``SHA256SUMS`` (``sha256sum`` format) over its files;
+  :func:`verify_checksums` refuses a folder whose files do not match before anything is loaded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "CHECKSUM_FILE",
+    "ChecksumError",
+    "NormalizationStats",
+    "UnsafeFileError",
+    "load_ppo",
+    "verify_checksums",
+    "write_checksums",
+]
+
+CHECKSUM_FILE = "SHA256SUMS"
+STATS_FORMAT = 1
+
+
+class UnsafeFileError(ValueError):
+    """A file that could only be read by running code from it (a pickle), or that asks for such an object."""
+
+
+class ChecksumError(ValueError):
+    """A policy folder whose files do not match its SHA256SUMS."""
+
+
+@dataclass
+class NormalizationStats:
+    """VecNormalize's state without its env: running mean/variance of observations and returns.
+
+    ``obs_mean``/``obs_var`` are per observation component (the observation's units, squared for the
+    variance); ``ret_mean``/``ret_var`` are of the discounted return (reward units); counts are the
+    number of samples folded in (SB3 starts them at epsilon = 1e-4).
+    """
+
+    obs_mean: np.ndarray
+    obs_var: np.ndarray
+    obs_count: float
+    ret_mean: np.ndarray
+    ret_var: np.ndarray
+    ret_count: float
+    clip_obs: float
+    clip_reward: float
+    gamma: float
+    epsilon: float
+    norm_obs: bool
+    norm_reward: bool
+
+    @classmethod
+    def from_vecnormalize(cls, vn) -> NormalizationStats:
+        if isinstance(vn.obs_rms, dict):
+            raise ValueError("dict observation spaces are not supported (one RunningMeanStd per key)")
+        return cls(
+            obs_mean=np.array(vn.obs_rms.mean, dtype=np.float64),
+            obs_var=np.array(vn.obs_rms.var, dtype=np.float64),
+            obs_count=float(vn.obs_rms.count),
+            ret_mean=np.array(vn.ret_rms.mean, dtype=np.float64),
+            ret_var=np.array(vn.ret_rms.var, dtype=np.float64),
+            ret_count=float(vn.ret_rms.count),
+            clip_obs=float(vn.clip_obs),
+            clip_reward=float(vn.clip_reward),
+            gamma=float(vn.gamma),
+            epsilon=float(vn.epsilon),
+            norm_obs=bool(vn.norm_obs),
+            norm_reward=bool(vn.norm_reward),
+        )
+
+    def save(self, path: str | Path) -> Path:
+        """Write an ``.npz`` of plain arrays (atomically: a crash leaves the old file or the new one)."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(
+            tmp,
+            format=np.int64(STATS_FORMAT),
+            obs_mean=self.obs_mean,
+            obs_var=self.obs_var,
+            obs_count=np.float64(self.obs_count),
+            ret_mean=self.ret_mean,
+            ret_var=self.ret_var,
+            ret_count=np.float64(self.ret_count),
+            clip_obs=np.float64(self.clip_obs),
+            clip_reward=np.float64(self.clip_reward),
+            gamma=np.float64(self.gamma),
+            epsilon=np.float64(self.epsilon),
+            norm_obs=np.bool_(self.norm_obs),
+            norm_reward=np.bool_(self.norm_reward),
+        )
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> NormalizationStats:
+        """Read an ``.npz`` written by :meth:`save` (``allow_pickle=False``: object arrays are refused)."""
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"normalisation statistics {path} do not exist")
+        try:
+            with np.load(path, allow_pickle=False) as d:
+                if int(d["format"]) != STATS_FORMAT:
+                    raise ValueError(f"{path}: statistics format {int(d['format'])}; this version reads {STATS_FORMAT}")
+                f = {k: d[k] for k in d.files}
+        except (ValueError, KeyError, OSError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"{path}: not a normalisation statistics file ({exc})") from None
+        return cls(
+            obs_mean=f["obs_mean"],
+            obs_var=f["obs_var"],
+            obs_count=float(f["obs_count"]),
+            ret_mean=f["ret_mean"],
+            ret_var=f["ret_var"],
+            ret_count=float(f["ret_count"]),
+            clip_obs=float(f["clip_obs"]),
+            clip_reward=float(f["clip_reward"]),
+            gamma=float(f["gamma"]),
+            epsilon=float(f["epsilon"]),
+            norm_obs=bool(f["norm_obs"]),
+            norm_reward=bool(f["norm_reward"]),
+        )
+
+    def apply_to(self, vn) -> None:
+        """Set a (freshly built) VecNormalize's statistics and settings to these."""
+        if vn.obs_rms.mean.shape != self.obs_mean.shape:
+            raise ValueError(
+                f"normalisation statistics are for observations of shape {self.obs_mean.shape}, "
+                f"the env's are {vn.obs_rms.mean.shape}"
+            )
+        vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = self.obs_mean.copy(), self.obs_var.copy(), self.obs_count
+        vn.ret_rms.mean, vn.ret_rms.var, vn.ret_rms.count = self.ret_mean.copy(), self.ret_var.copy(), self.ret_count
+        vn.clip_obs, vn.clip_reward = self.clip_obs, self.clip_reward
+        vn.gamma, vn.epsilon = self.gamma, self.epsilon
+        vn.norm_obs, vn.norm_reward = self.norm_obs, self.norm_reward
+
+    def wrap(self, venv, training: bool = True):
+        """A VecNormalize around ``venv`` carrying these statistics."""
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        vn = VecNormalize(
+            venv,
+            training=training,
+            norm_obs=self.norm_obs,
+            norm_reward=self.norm_reward,
+            clip_obs=self.clip_obs,
+            clip_reward=self.clip_reward,
+            gamma=self.gamma,
+            epsilon=self.epsilon,
+        )
+        self.apply_to(vn)
+        return vn
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        """VecNormalize.normalize_obs: clip((obs - mean) / sqrt(var + epsilon), +-clip_obs), as float32."""
+        if not self.norm_obs:
+            return obs
+        z = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon), -self.clip_obs, self.clip_obs)
+        return z.astype(np.float32)
+
+
+def convert_vecnormalize_pickle(pkl: str | Path, npz: str | Path) -> Path:
+    """Convert SB3's ``vecnormalize.pkl`` to the ``.npz`` format. UNPICKLES ``pkl``: run it on trusted files only."""
+    import pickle
+
+    with open(pkl, "rb") as fh:
+        vn = pickle.load(fh)  # noqa: S301 - explicit, one-off conversion of a trusted file
+    return NormalizationStats.from_vecnormalize(vn).save(npz)
+
+
+# ---------------------------------------------------------------- checksums
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def write_checksums(folder: str | Path, names: list[str] | None = None) -> Path:
+    """Write ``folder/SHA256SUMS`` over ``names`` (default: every file of the folder but itself)."""
+    folder = Path(folder)
+    if names is None:
+        names = sorted(p.name for p in folder.iterdir() if p.is_file() and p.name != CHECKSUM_FILE)
+    lines = [f"{_sha256(folder / n)}  {n}\n" for n in names]
+    out = folder / CHECKSUM_FILE
+    out.write_text("".join(lines))
+    return out
+
+
+def verify_checksums(folder: str | Path, required: tuple[str, ...] = ()) -> list[str]:
+    """Check every file listed in ``folder/SHA256SUMS``; return the names checked.
+
+    Raises
+    ------
+    ChecksumError
+        If SHA256SUMS is missing, a listed file is missing or differs, or a ``required`` file is not listed.
+    """
+    folder = Path(folder)
+    sums = folder / CHECKSUM_FILE
+    if not sums.exists():
+        raise ChecksumError(f"{folder}: no {CHECKSUM_FILE}; a shipped policy must carry the checksums of its files")
+    listed: dict[str, str] = {}
+    for i, line in enumerate(sums.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        digest, _, name = line.partition("  ")
+        name = name.strip().lstrip("*")
+        if len(digest) != 64 or not name or "/" in name or name.startswith("."):
+            raise ChecksumError(f"{sums}:{i}: not a '<sha256>  <file name>' line")
+        listed[name] = digest.lower()
+    for name in required:
+        if name not in listed:
+            raise ChecksumError(f"{sums}: {name} is not listed; refusing to load it unchecked")
+    for name, digest in listed.items():
+        p = folder / name
+        if not p.exists():
+            raise ChecksumError(f"{folder}: {name} is listed in {CHECKSUM_FILE} but missing")
+        actual = _sha256(p)
+        if actual != digest:
+            raise ChecksumError(
+                f"{p}: SHA-256 {actual[:16]}... does not match {CHECKSUM_FILE} ({digest[:16]}...); "
+                "the file was changed or corrupted: refusing to load it"
+            )
+    return sorted(listed)
+
+
+# ---------------------------------------------------------------- SB3 model zips
+
+# data entries of an SB3 PPO zip that SB3 cloudpickles, and how each is rebuilt without unpickling
+_RESET_TO_NONE = (
+    "_last_obs",
+    "_last_episode_starts",
+    "_last_original_obs",
+    "ep_info_buffer",
+    "ep_success_buffer",
+    "rollout_buffer_class",
+    "action_noise",
+    "lr_schedule",  # rebuilt by _setup_model from learning_rate
+)
+
+
+def _zip_data(path: Path) -> dict[str, Any]:
+    try:
+        with zipfile.ZipFile(path) as z:
+            return json.loads(z.read("data").decode())
+    except (zipfile.BadZipFile, KeyError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not an SB3 model zip ({exc})") from None
+
+
+def _shape(entry: dict[str, Any]) -> tuple[int, ...]:
+    v = entry["_shape"]
+    return tuple(int(n) for n in (json.loads(v) if isinstance(v, str) else v))
+
+
+def _box_from_json(entry: dict[str, Any], what: str, path: Path):
+    """A Box space from the plain (non-pickled) fields SB3 writes beside the pickle."""
+    import gymnasium as gym
+
+    if entry.get(":type:") != "<class 'gymnasium.spaces.box.Box'>":
+        raise UnsafeFileError(f"{path}: {what} is a {entry.get(':type:')}; only Box spaces are rebuilt without unpickling")
+    shape = _shape(entry)
+
+    def arr(key: str) -> np.ndarray:
+        text = entry[key]
+        if "..." in text:
+            raise UnsafeFileError(f"{path}: {what}.{key} is abbreviated; cannot rebuild the space")
+        values = [float(t) for t in text.replace("[", " ").replace("]", " ").split()]
+        return np.array(values, dtype=np.dtype(entry["dtype"])).reshape(shape)
+
+    return gym.spaces.Box(arr("low"), arr("high"), shape, np.dtype(entry["dtype"]))
+
+
+def load_ppo(
+    path: str | Path,
+    env=None,
+    hp: dict[str, Any] | None = None,
+    device: str = "cpu",
+    **kwargs,
+):
+    """Load an SB3 PPO zip without unpickling its cloudpickled entries.
+
+    Every ``:serialized:`` entry of the zip's ``data`` is replaced (SB3's ``custom_objects``):
+    the policy class from ``hp["policy"]`` (``MlpPolicy``...), the spaces from ``env`` (or, without an
+    env, rebuilt from the plain fields SB3 writes beside the pickle; Box spaces only), the
+    policy kwargs, learning rate and clip range from ``hp`` (the run's config), and the rollout
+    state (last observation, episode buffers) reset. Weights are read by SB3 with
+    ``torch.load(weights_only=True)``. An entry not in this list is refused.
+
+    Warning
+    -------
+    An SB3 model zip is a pickle container: SB3's own ``PPO.load`` (and rl-zoo3) execute code from
+    it. Load only model zips and checkpoints from a trusted source.
+
+    Parameters
+    ----------
+    path
+        The ``.zip``.
+    env
+        The VecEnv to continue training on (None: inference only).
+    hp
+        The run's rl-zoo3 hyper-parameters (``policy``, ``policy_kwargs``, ``learning_rate``,
+        ``clip_range``...) as parsed by :func:`agents.train.ppo_kwargs` with ``policy`` added.
+    """
+    from stable_baselines3 import PPO
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"model {path} does not exist")
+    hp = dict(hp or {})
+    data = _zip_data(path)
+    policy = hp.get("policy", "MlpPolicy")
+    if policy not in PPO.policy_aliases:
+        raise ValueError(f"policy {policy!r} is not one of {sorted(PPO.policy_aliases)}")
+    custom: dict[str, Any] = {}
+    for key, value in data.items():
+        if not (isinstance(value, dict) and ":serialized:" in value):
+            continue
+        if key in _RESET_TO_NONE:
+            custom[key] = None
+        elif key == "policy_class":
+            custom[key] = PPO.policy_aliases[policy]
+        elif key in ("observation_space", "action_space"):
+            custom[key] = getattr(env, key) if env is not None else _box_from_json(value, key, path)
+        elif key == "policy_kwargs":
+            custom[key] = dict(hp.get("policy_kwargs") or {})
+        elif key in ("learning_rate", "clip_range", "clip_range_vf"):
+            default = {"learning_rate": 3e-4, "clip_range": 0.2, "clip_range_vf": None}[key]
+            custom[key] = hp.get(key, default)
+        else:
+            raise UnsafeFileError(f"{path}: the model holds a pickled {key!r} that cannot be rebuilt without unpickling it")
+    if env is not None:
+        for key in ("observation_space", "action_space"):
+            saved = data.get(key) or {}
+            if "_shape" in saved and _shape(saved) != getattr(env, key).shape:
+                raise ValueError(f"{path}: the model's {key} has shape {_shape(saved)}, the env's {getattr(env, key).shape}")
+    return PPO.load(str(path), env=env, device=device, custom_objects=custom, **kwargs)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m agents.artifacts convert PKL NPZ`` | ``checksums FOLDER`` | ``verify FOLDER``."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m agents.artifacts", description="run and policy folder files")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("convert", help="vecnormalize.pkl -> .npz (UNPICKLES the file: trusted files only)")
+    c.add_argument("pkl")
+    c.add_argument("npz")
+    s = sub.add_parser("checksums", help="write FOLDER/SHA256SUMS over its files")
+    s.add_argument("folder")
+    v = sub.add_parser("verify", help="check FOLDER/SHA256SUMS")
+    v.add_argument("folder")
+    a = ap.parse_args(argv)
+    try:
+        if a.cmd == "convert":
+            print(convert_vecnormalize_pickle(a.pkl, a.npz))
+        elif a.cmd == "checksums":
+            print(write_checksums(a.folder))
+        else:
+            print(f"{a.folder}: {', '.join(verify_checksums(a.folder))} match {CHECKSUM_FILE}")
+    except (ChecksumError, ValueError, OSError) as exc:
+        print(f"agents.artifacts: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,205 @@
+"""A training run folder: its lock, what counts as a previous run in it, and histories that resumes append to.
+
+Layout (written by :func:`agents.train.train`)::
+
+    model.zip  vecnormalize.npz  best_model.zip  best_vecnormalize.npz  config.yaml  meta.json
+    progress.csv  evaluations.npz  monitor/vec.monitor.csv  checkpoints/  tb/  learning_curve.png
+    .lock      (while a training runs: its pid)
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+import socket
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "LOCK_FILE",
+    "RUN_ARTIFACTS",
+    "RunFolderError",
+    "RunLock",
+    "clear_previous_run",
+    "previous_run",
+    "read_evaluations",
+]
+
+LOCK_FILE = ".lock"
+# what a run writes; --force removes exactly these (nothing else of the folder)
+RUN_ARTIFACTS = (
+    "model.zip",
+    "vecnormalize.npz",
+    "best_model.zip",
+    "best_vecnormalize.npz",
+    "config.yaml",
+    "meta.json",
+    "progress.csv",
+    "evaluations.npz",
+    "learning_curve.png",
+    "monitor",
+    "checkpoints",
+    "tb",
+)
+
+
+class RunFolderError(RuntimeError):
+    """The run folder is in use, or holds a run that would be overwritten."""
+
+
+class RunLock:
+    """An exclusive lock on a run folder: ``<run>/.lock`` holding the owner's pid and host.
+
+    The lock file is held with ``flock`` for the life of the training, so a lock whose owner died
+    (killed, crashed, machine rebooted) is free and is taken over; a live owner makes
+    :meth:`acquire` fail with a message naming its pid.
+    """
+
+    def __init__(self, run_dir: str | Path) -> None:
+        self.path = Path(run_dir) / LOCK_FILE
+        self._fd: int | None = None
+
+    def acquire(self) -> RunLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            owner = os.read(fd, 200).decode(errors="replace").strip() or "unknown pid"
+            os.close(fd)
+            raise RunFolderError(
+                f"run folder {self.path.parent} is in use by another training ({owner}; lock file {self.path}); "
+                "use another --out, or wait for it to finish"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode())
+        os.fsync(fd)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        try:
+            self.path.unlink(missing_ok=True)
+        finally:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> RunLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def previous_run(run_dir: Path) -> str | None:
+    """How the folder's previous run ended ('finished', 'interrupted', ...) or None if it holds none."""
+    meta = run_dir / "meta.json"
+    if meta.exists():
+        try:
+            return str(json.loads(meta.read_text()).get("status", "finished"))
+        except (json.JSONDecodeError, OSError):
+            return "unreadable"
+    if any((run_dir / f).exists() for f in ("model.zip", "evaluations.npz", "progress.csv", "checkpoints", "monitor")):
+        return "unfinished"
+    return None
+
+
+def clear_previous_run(run_dir: Path) -> None:
+    """Remove the files of :data:`RUN_ARTIFACTS` (for ``--force``); other files of the folder stay."""
+    for name in RUN_ARTIFACTS:
+        p = run_dir / name
+        if p.is_dir():
+            shutil.rmtree(p)
+        elif p.exists():
+            p.unlink()
+
+
+def read_evaluations(path: Path) -> dict[str, np.ndarray] | None:
+    """EvalCallback's evaluations.npz (timesteps, results, ep_lengths[, successes]) or None."""
+    if not path.exists():
+        return None
+    with np.load(path, allow_pickle=False) as d:
+        return {k: d[k] for k in d.files}
+
+
+def copy_history(src_run: Path, dest_run: Path) -> list[str]:
+    """Seed a resumed run's new folder with the source run's histories (monitor, progress, evaluations)."""
+    copied = []
+    for name in ("progress.csv", "evaluations.npz"):
+        if (src_run / name).exists() and not (dest_run / name).exists():
+            shutil.copy2(src_run / name, dest_run / name)
+            copied.append(name)
+    src_mon = src_run / "monitor" / "vec.monitor.csv"
+    if src_mon.exists() and not (dest_run / "monitor" / "vec.monitor.csv").exists():
+        (dest_run / "monitor").mkdir(parents=True, exist_ok=True)
+        shutil.copy2(src_mon, dest_run / "monitor" / "vec.monitor.csv")
+        copied.append("monitor/vec.monitor.csv")
+    return copied
+
+
+def monitor_t_start(path: Path) -> float | None:
+    """The t_start (s since the epoch) in a monitor CSV's JSON header line, or None."""
+    if not path.exists():
+        return None
+    with open(path) as fh:
+        first = fh.readline()
+    if not first.startswith("#"):
+        return None
+    try:
+        return float(json.loads(first[1:])["t_start"])
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+        return None
+
+
+def make_vec_monitor(venv, filename: Path, append: bool):
+    """SB3's VecMonitor writing ``filename``; with ``append``, an existing file is continued.
+
+    A continued file keeps its header's t_start, so the ``t`` column (s since t_start) stays
+    monotonic across the resume and ``stable_baselines3.common.monitor.load_results`` orders it.
+    """
+    import warnings
+
+    from stable_baselines3.common.monitor import ResultsWriter
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    with warnings.catch_warnings():
+        # make_vec_env's per-env Monitor is there without a file; VecMonitor's episode stats replace its
+        warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
+        mon = VecMonitor(venv, filename=None)
+    t0 = monitor_t_start(filename) if append else None
+    if t0 is not None:
+        mon.t_start = t0
+    env_id = getattr(getattr(venv, "spec", None), "id", None)
+    mon.results_writer = ResultsWriter(
+        str(filename), header={"t_start": mon.t_start, "env_id": str(env_id)}, override_existing=t0 is None
+    )
+    return mon
+
+
+def progress_csv_format(path: Path, append: bool):
+    """SB3's CSV log output (progress.csv); with ``append``, the rows of an existing file are kept."""
+    from stable_baselines3.common.logger import CSVOutputFormat
+
+    if not (append and path.exists() and path.stat().st_size > 0):
+        return CSVOutputFormat(str(path))
+    fmt = CSVOutputFormat.__new__(CSVOutputFormat)
+    # CSVOutputFormat rewrites the file when new keys appear: start it from the existing header
+    fmt.file = open(path, "r+")  # noqa: SIM115 - closed by the logger
+    header = fmt.file.readline().rstrip("\n")
+    fmt.keys = header.split(",") if header else []
+    fmt.separator, fmt.quotechar = ",", '"'
+    fmt.file.seek(0, os.SEEK_END)
+    return fmt
+
+
+def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    tmp.replace(path)
