@@ -173,6 +173,8 @@ def make_vec_monitor(venv, filename: Path, append: bool):
         # make_vec_env's per-env Monitor is there without a file; VecMonitor's episode stats replace its
         warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
         mon = VecMonitor(venv, filename=None)
+    if not filename.name.endswith("monitor.csv"):
+        filename = filename.with_name(filename.name + ".monitor.csv")  # ResultsWriter's naming
     t0 = monitor_t_start(filename) if append else None
     if t0 is not None:
         mon.t_start = t0
