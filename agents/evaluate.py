@@ -38,7 +38,13 @@ DEFAULT_SCENARIOS = ("MDEP-v0", "MDEP-Randomized-v0")
 
 
 def load_policy(spec: str):
-    """A policy object from a name (baseline or ``ppo``) or a run folder (``ppo:DIR[/file.zip]`` or ``DIR``)."""
+    """A policy object from a name (baseline or ``ppo``) or a run folder (``ppo:DIR[/file.zip]`` or ``DIR``).
+
+    Run folders are loaded by :class:`agents.policy.PPOPolicy`: shipped folders are checked against
+    their SHA256SUMS, statistics are read from ``vecnormalize.npz`` (a ``.pkl`` is refused) and the
+    model zip without unpickling its entries. A model zip is still an SB3 pickle container that
+    SB3's own ``PPO.load`` executes code from: evaluate model zips from trusted sources only.
+    """
     from agents.baselines import BASELINES, make_baseline
 
     if spec in BASELINES:
@@ -55,7 +61,9 @@ def load_policy(spec: str):
         return PPOPolicy(p.parent, model=p.name, name=f"ppo:{p.parent.name}/{p.stem}")
     if p.is_dir():
         return PPOPolicy(p, name=f"ppo:{p.name}")
-    raise ValueError(f"unknown policy {spec!r}: a baseline ({', '.join(BASELINES)}), 'ppo' or a run folder")
+    raise ValueError(
+        f"unknown policy {spec!r}: a baseline ({', '.join(BASELINES)}), 'ppo', 'ppo_structured' or a run folder"
+    )
 
 
 def summarise(records: list[EpisodeRecord]) -> dict[str, Any]:

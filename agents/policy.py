@@ -63,7 +63,8 @@ class PPOPolicy(Policy):
         self.name = name or f"ppo:{self.run_dir.name}"
         stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
         if (self.run_dir / CHECKSUM_FILE).exists() or _is_shipped(self.run_dir):
-            verify_checksums(self.run_dir, required=(model, "config.yaml"))
+            required = (model, "config.yaml", *((stats,) if (self.run_dir / stats).exists() else ()))
+            verify_checksums(self.run_dir, required=required)
         hp, self.wrapper, self.wrapper_kwargs = self._read_config()
         self.model = load_ppo(self.run_dir / model, hp=hp, device=device)
         self.vecnorm: NormalizationStats | None = None

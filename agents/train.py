@@ -113,7 +113,7 @@ def make_env(
             n_envs=n_envs,
             seed=seed,
             env_kwargs=kwargs,
-            wrapper_class=make_wrapper(spec),
+            wrapper_class=_WorkerIgnoresSigint(make_wrapper(spec)) if vec_env == "subproc" else make_wrapper(spec),
             vec_env_cls=SubprocVecEnv if vec_env == "subproc" else DummyVecEnv,
         )
     else:
@@ -127,6 +127,26 @@ def make_env(
             warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
             return VecMonitor(venv)
     return make_vec_monitor(venv, Path(monitor_file), append_monitor)
+
+
+class _WorkerIgnoresSigint:
+    """SubprocVecEnv's env wrapper hook: in a worker process, ignore SIGINT, then apply ``wrap``.
+
+    Ctrl-C signals the whole process group; SB3's workers would exit on it and the main process
+    could not finish the step it stops at. The main process handles the signal (a clean stop) and
+    closes the workers.
+    """
+
+    def __init__(self, wrap) -> None:
+        self.wrap = wrap
+
+    def __call__(self, env):
+        import multiprocessing
+        import signal
+
+        if multiprocessing.parent_process() is not None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return self.wrap(env) if self.wrap is not None else env
 
 
 def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
@@ -197,6 +217,14 @@ def checkpoint_stats(ckpt: Path) -> Path:
             f"python -m agents.artifacts convert {pkl} {npz}"
         )
     raise FileNotFoundError(f"--resume {ckpt}: its normalisation statistics {npz} do not exist")
+
+
+def _latest_model(run_dir: Path) -> Path:
+    """model.zip, or (after a hard kill before the first save) the newest checkpoint."""
+    if (run_dir / "model.zip").exists():
+        return run_dir / "model.zip"
+    ckpts = sorted((run_dir / "checkpoints").glob("rl_model_*_steps.zip"), key=lambda p: p.stat().st_mtime)
+    return ckpts[-1] if ckpts else run_dir / "model.zip"
 
 
 def _run_of_checkpoint(ckpt: Path) -> Path:
@@ -362,7 +390,7 @@ def train(
         same_run = ckpt is not None and _run_of_checkpoint(ckpt).resolve() == run_dir.resolve()
         if prev is not None and not same_run:
             if not force:
-                hint = f"--resume {run_dir / 'model.zip'} to continue it, " if ckpt is None else ""
+                hint = f"--resume {_latest_model(run_dir)} to continue it, " if ckpt is None else ""
                 raise RunFolderError(
                     f"run folder {run_dir} holds a run ({prev}, meta.json); "
                     f"use {hint}--force to overwrite it, or another --out"
