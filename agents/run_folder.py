@@ -12,6 +12,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import re
 import shutil
 import socket
 from pathlib import Path
@@ -19,14 +20,19 @@ from typing import Any
 
 import numpy as np
 
+from agents.artifacts import UnsafeFileError, write_checksums
+
 __all__ = [
     "LOCK_FILE",
     "RUN_ARTIFACTS",
     "RunFolderError",
     "RunLock",
+    "checkpoint_stats",
     "clear_previous_run",
+    "plot_learning_curve",
     "previous_run",
     "read_evaluations",
+    "ship",
 ]
 
 LOCK_FILE = ".lock"
@@ -205,3 +211,103 @@ def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(data, indent=2))
     tmp.replace(path)
+
+
+def checkpoint_stats(ckpt: Path) -> Path:
+    """The normalisation statistics saved with a model zip (``rl_model_<n>_steps.zip``, ``model.zip``...)."""
+    m = re.search(r"(.*)_(\d+)_steps\.zip$", ckpt.name)
+    if m:
+        npz = ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.npz")
+    elif ckpt.name == "best_model.zip":
+        npz = ckpt.with_name("best_vecnormalize.npz")
+    else:
+        npz = ckpt.with_name("vecnormalize.npz")
+    if npz.exists():
+        return npz
+    pkl = npz.with_suffix(".pkl")
+    if pkl.exists():
+        raise UnsafeFileError(
+            f"{pkl} is a pickle (loading it can run code) and is not read; if you trust it, convert it once: "
+            f"python -m agents.artifacts convert {pkl} {npz}"
+        )
+    raise FileNotFoundError(f"--resume {ckpt}: its normalisation statistics {npz} do not exist")
+
+
+def latest_model(run_dir: Path) -> Path:
+    """model.zip, or (after a hard kill before the first save) the newest checkpoint."""
+    if (run_dir / "model.zip").exists():
+        return run_dir / "model.zip"
+    ckpts = sorted((run_dir / "checkpoints").glob("rl_model_*_steps.zip"), key=lambda p: p.stat().st_mtime)
+    return ckpts[-1] if ckpts else run_dir / "model.zip"
+
+
+def run_of_checkpoint(ckpt: Path) -> Path:
+    return ckpt.parent.parent if ckpt.parent.name == "checkpoints" else ckpt.parent
+
+
+def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
+    """learning_curve.png: training episode returns (monitor) and the EvalCallback means."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    xs, ys = [], []
+    files = sorted((run_dir / "monitor").glob("*.monitor.csv"))
+    for f in files:
+        rows = np.genfromtxt(f, delimiter=",", skip_header=2, ndmin=2)
+        if rows.size == 0:
+            continue
+        # r, l, t; one file of all envs (VecMonitor): the cumulated lengths are the env steps
+        xs.append(np.cumsum(rows[:, 1]) * len(files))
+        ys.append(rows[:, 0])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if xs:
+        x = np.concatenate(xs)
+        y = np.concatenate(ys)
+        order = np.argsort(x)
+        x, y = x[order], y[order]
+        w = max(1, len(y) // 100)
+        ym = np.convolve(y, np.ones(w) / w, mode="valid")
+        ax.plot(x, y, ".", ms=1, alpha=0.2, color="C0")
+        ax.plot(x[w - 1 :], ym, color="C0", label=f"training episodes (env return, mean of {w})")
+    ev = read_evaluations(run_dir / "evaluations.npz")
+    if ev is not None:
+        r = ev["results"]
+        ax.errorbar(
+            ev["timesteps"],
+            r.mean(axis=1),
+            yerr=r.std(axis=1),
+            color="C1",
+            marker="o",
+            ms=3,
+            label="EvalCallback (shaped return)",
+        )
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("episode return (= Delta v/c / beta_ref when safe)")
+    ax.set_title(title or run_dir.name)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    out = run_dir / "learning_curve.png"
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Path:
+    """Copy a run's model, statistics, config, meta and learning curve to ``dest`` and write SHA256SUMS."""
+    run_dir, dest = Path(run_dir), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy(run_dir / model, dest / "model.zip")
+    stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
+    names = ["model.zip"]
+    if (run_dir / stats).exists():
+        shutil.copy(run_dir / stats, dest / "vecnormalize.npz")
+        names.append("vecnormalize.npz")
+    for f in ("config.yaml", "meta.json", "learning_curve.png", "evaluations.npz"):
+        if (run_dir / f).exists():
+            shutil.copy(run_dir / f, dest / f)
+            names.append(f)
+    write_checksums(dest, names)
+    return dest

@@ -27,8 +27,6 @@ from __future__ import annotations
 import argparse
 import copy
 import os
-import re
-import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -38,17 +36,22 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_ppo, write_checksums
+from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_ppo
 from agents.literals import LiteralError
 from agents.run_folder import (
     RunFolderError,
     RunLock,
+    checkpoint_stats,
     clear_previous_run,
     copy_history,
+    latest_model,
     make_vec_monitor,
+    plot_learning_curve,
     previous_run,
     progress_csv_format,
     read_evaluations,
+    run_of_checkpoint,
+    ship,
     write_json_atomic,
 )
 from agents.train_config import (
@@ -147,88 +150,6 @@ class _WorkerIgnoresSigint:
         if multiprocessing.parent_process() is not None:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         return self.wrap(env) if self.wrap is not None else env
-
-
-def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
-    """learning_curve.png: training episode returns (monitor) and the EvalCallback means."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    xs, ys = [], []
-    files = sorted((run_dir / "monitor").glob("*.monitor.csv"))
-    for f in files:
-        rows = np.genfromtxt(f, delimiter=",", skip_header=2, ndmin=2)
-        if rows.size == 0:
-            continue
-        # r, l, t; one file of all envs (VecMonitor): the cumulated lengths are the env steps
-        xs.append(np.cumsum(rows[:, 1]) * len(files))
-        ys.append(rows[:, 0])
-    fig, ax = plt.subplots(figsize=(7, 4))
-    if xs:
-        x = np.concatenate(xs)
-        y = np.concatenate(ys)
-        order = np.argsort(x)
-        x, y = x[order], y[order]
-        w = max(1, len(y) // 100)
-        ym = np.convolve(y, np.ones(w) / w, mode="valid")
-        ax.plot(x, y, ".", ms=1, alpha=0.2, color="C0")
-        ax.plot(x[w - 1 :], ym, color="C0", label=f"training episodes (env return, mean of {w})")
-    ev = read_evaluations(run_dir / "evaluations.npz")
-    if ev is not None:
-        r = ev["results"]
-        ax.errorbar(
-            ev["timesteps"],
-            r.mean(axis=1),
-            yerr=r.std(axis=1),
-            color="C1",
-            marker="o",
-            ms=3,
-            label="EvalCallback (shaped return)",
-        )
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("episode return (= Delta v/c / beta_ref when safe)")
-    ax.set_title(title or run_dir.name)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
-    out = run_dir / "learning_curve.png"
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
-
-
-def checkpoint_stats(ckpt: Path) -> Path:
-    """The normalisation statistics saved with a model zip (``rl_model_<n>_steps.zip``, ``model.zip``...)."""
-    m = re.search(r"(.*)_(\d+)_steps\.zip$", ckpt.name)
-    if m:
-        npz = ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.npz")
-    elif ckpt.name == "best_model.zip":
-        npz = ckpt.with_name("best_vecnormalize.npz")
-    else:
-        npz = ckpt.with_name("vecnormalize.npz")
-    if npz.exists():
-        return npz
-    pkl = npz.with_suffix(".pkl")
-    if pkl.exists():
-        raise UnsafeFileError(
-            f"{pkl} is a pickle (loading it can run code) and is not read; if you trust it, convert it once: "
-            f"python -m agents.artifacts convert {pkl} {npz}"
-        )
-    raise FileNotFoundError(f"--resume {ckpt}: its normalisation statistics {npz} do not exist")
-
-
-def _latest_model(run_dir: Path) -> Path:
-    """model.zip, or (after a hard kill before the first save) the newest checkpoint."""
-    if (run_dir / "model.zip").exists():
-        return run_dir / "model.zip"
-    ckpts = sorted((run_dir / "checkpoints").glob("rl_model_*_steps.zip"), key=lambda p: p.stat().st_mtime)
-    return ckpts[-1] if ckpts else run_dir / "model.zip"
-
-
-def _run_of_checkpoint(ckpt: Path) -> Path:
-    return ckpt.parent.parent if ckpt.parent.name == "checkpoints" else ckpt.parent
 
 
 def _seed_eval_history(ev_cb, history: dict[str, np.ndarray] | None, n_episodes: int, path: Path) -> None:
@@ -351,6 +272,8 @@ def train(
     if vec_env is not None:
         agent["vec_env"] = vec_env
     if seed is not None:
+        if int(seed) < 0:
+            raise ConfigError(f"seed = {seed} must be an integer >= 0")
         agent["seed"] = int(seed)
     if n_timesteps is not None:
         if int(n_timesteps) < 1:
@@ -378,7 +301,7 @@ def train(
     if out is not None:
         run_dir = Path(out)
     elif ckpt is not None:
-        run_dir = _run_of_checkpoint(ckpt)
+        run_dir = run_of_checkpoint(ckpt)
     else:
         stem = Path(config).stem if not isinstance(config, dict) else "run"
         run_dir = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -387,19 +310,19 @@ def train(
     venv = eval_env = None
     try:
         prev = previous_run(run_dir)
-        same_run = ckpt is not None and _run_of_checkpoint(ckpt).resolve() == run_dir.resolve()
+        same_run = ckpt is not None and run_of_checkpoint(ckpt).resolve() == run_dir.resolve()
         if prev is not None and not same_run:
             if not force:
-                hint = f"--resume {_latest_model(run_dir)} to continue it, " if ckpt is None else ""
+                hint = f"--resume {latest_model(run_dir)} to continue it, " if ckpt is None else ""
                 raise RunFolderError(
                     f"run folder {run_dir} holds a run ({prev}, meta.json); "
                     f"use {hint}--force to overwrite it, or another --out"
                 )
             clear_previous_run(run_dir)
         if ckpt is not None and not same_run:
-            copy_history(_run_of_checkpoint(ckpt), run_dir)
+            copy_history(run_of_checkpoint(ckpt), run_dir)
         append = ckpt is not None
-        old_meta = _read_meta(run_dir) if append else {}
+        old_meta = _read_meta(run_of_checkpoint(ckpt)) if append else {}
         (run_dir / "monitor").mkdir(exist_ok=True)
         torch.set_num_threads(1)
         set_random_seed(seed)
@@ -578,24 +501,6 @@ def _meta(env_id, eval_id, hp, agent, n_envs, seed, threads) -> dict[str, Any]:
         "torch_threads": threads,
         "wrapper": wrapper_spec(hp),
     }
-
-
-def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Path:
-    """Copy a run's model, statistics, config, meta and learning curve to ``dest`` and write SHA256SUMS."""
-    run_dir, dest = Path(run_dir), Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    shutil.copy(run_dir / model, dest / "model.zip")
-    stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
-    names = ["model.zip"]
-    if (run_dir / stats).exists():
-        shutil.copy(run_dir / stats, dest / "vecnormalize.npz")
-        names.append("vecnormalize.npz")
-    for f in ("config.yaml", "meta.json", "learning_curve.png", "evaluations.npz"):
-        if (run_dir / f).exists():
-            shutil.copy(run_dir / f, dest / f)
-            names.append(f)
-    write_checksums(dest, names)
-    return dest
 
 
 def _positive(kind):

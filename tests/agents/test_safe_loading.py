@@ -228,3 +228,17 @@ def test_normalization_stats_round_trip_and_match_vecnormalize(tmp_path):
     with pytest.raises(ValueError, match="not a normalisation statistics file"):
         NormalizationStats.load(tmp_path / "bad.npz")
     assert not (tmp_path / "x").exists()
+
+
+def test_resume_refuses_a_pickled_checkpoint_statistics_file(tmp_path, capsys):
+    import pickle
+
+    marker = tmp_path / "pwned"
+    ckpt = tmp_path / "old" / "checkpoints" / "rl_model_128_steps.zip"
+    ckpt.parent.mkdir(parents=True)
+    shutil.copy(DEFAULT_POLICY_DIR / "model.zip", ckpt)
+    (ckpt.parent / "rl_model_vecnormalize_128_steps.pkl").write_bytes(pickle.dumps(_Touch(marker)))
+    assert main(["--config", str(SMOKE), "--resume", str(ckpt), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "rl_model_vecnormalize_128_steps.pkl is a pickle" in err and "agents.artifacts convert" in err
+    assert err.count("\n") == 1 and not marker.exists()
