@@ -14,23 +14,51 @@ and an allowed range, and a wrong, missing or out-of-range value raises
 from __future__ import annotations
 
 import copy
+import importlib
 import math
+import re
+import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from mdep_env.config_dir import config_dir
 from mdep_env.physics.constants import C_M_S
+from mdep_env.yaml_input import MAX_VALUE_CHARS, YAMLInputError, is_small, key_lines, load_yaml_file, load_yaml_text
 
 CONFIG_DIR = config_dir()
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
 
 
 class ScenarioError(ValueError):
-    """A scenario field is missing, of the wrong type, or out of range."""
+    """A scenario field is missing, of the wrong type, or out of range (the message is one line)."""
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 2
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 4
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlong = 40
+
+
+def short_repr(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to at most ``limit`` characters, at a cost bounded whatever the value.
+
+    Every error message that shows a user's value uses this: a plain ``repr`` of a
+    shared-alias YAML structure or of a huge string would take unbounded time and memory.
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 128:
+        text = f"<integer of {value.bit_length()} bits>"
+    elif isinstance(value, float | int | bool | type(None)):
+        text = repr(value)
+    else:
+        try:
+            text = _REPR.repr(value)
+        except Exception:  # noqa: BLE001 - a value whose repr fails is still named
+            text = f"<{type(value).__name__}>"
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @dataclass(frozen=True)
@@ -208,16 +236,19 @@ class Scenario:
 
 
 def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
+    v = short_repr(value)
     if spec.kind is bool:
         if isinstance(value, bool):
             return value
-        raise ScenarioError(f"{path} = {value!r} must be a boolean (true/false)")
+        raise ScenarioError(f"{path} = {v} must be a boolean (true/false)")
     if spec.kind is str:
         if not isinstance(value, str):
-            raise ScenarioError(f"{path} = {value!r} must be a string" + (
+            raise ScenarioError(f"{path} = {v} must be a string" + (
                 f"; allowed {spec.allowed()}" if spec.choices else ""))
         if spec.choices is not None and value not in spec.choices:
-            raise ScenarioError(f"{path} = {value!r} is not allowed; allowed {spec.allowed()}")
+            raise ScenarioError(f"{path} = {v} is not allowed; allowed {spec.allowed()}")
+        if len(value) > _MAX_NAME_CHARS:
+            raise ScenarioError(f"{path} = {v} is too long; allowed at most {_MAX_NAME_CHARS} characters")
         return value
     if isinstance(value, str):
         # YAML 1.1 reads 5.0e10 (no sign in the exponent) as a string
@@ -226,24 +257,73 @@ def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
         except ValueError:
             pass
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{path} = {value!r} must be a number; allowed {spec.allowed()}")
-    x = float(value)
+        raise ScenarioError(f"{path} = {v} must be a number; allowed {spec.allowed()}")
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the float range
+        x = math.inf
     bad = not math.isfinite(x)
     if spec.lo is not None:
         bad |= x < spec.lo or (spec.lo_open and x == spec.lo)
     if spec.hi is not None:
         bad |= x > spec.hi or (spec.hi_open and x == spec.hi)
     if bad:
-        raise ScenarioError(f"{path} = {value!r} is out of range; allowed {spec.allowed()}")
+        raise ScenarioError(f"{path} = {v} is out of range; allowed {spec.allowed()}")
     return x
 
 
-def _set_dotted(tree: dict[str, Any], key: str, value: Any) -> None:
+EXTRA_SECTIONS: dict[str, str] = {
+    "thermal": "mdep_env.physics.sail_thermal:thermal_config",
+    "env": "mdep_env.envs.config:validate_env_section",
+    "randomization": "mdep_env.envs.config:validate_randomization_section",
+}
+"""Sections beside :data:`SCHEMA`, each validated by the module that uses it (``module:function``,
+called with the built :class:`Scenario`; imported only when the section is present)."""
+
+_MAX_NAME_CHARS = 4096  # longest string value (a name or a path)
+_MAX_EXTRA_ITEMS = 1000  # most values in one env/thermal/randomization field, nested ones counted
+
+# fields that a mirror or diffraction model does not read: (field, model field, models that read it)
+_USED_ONLY_BY: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("sail.reflectance", "sail.mirror", ("constant", "band")),
+    ("sail.absorptance", "sail.mirror", ("constant", "band")),
+    ("sail.band_lo_ratio", "sail.mirror", ("band",)),
+    ("sail.band_hi_ratio", "sail.mirror", ("band",)),
+    ("ground_mirror.reflectance", "ground_mirror.mirror", ("constant",)),
+    ("launch.focus_ratio", "model.diffraction", ("gaussian_focus",)),
+)
+# sail fields replaced by a thermal model that supplies the sail's optics (thermal.model 'band')
+_SAIL_OPTICS = ("sail.mirror", "sail.reflectance", "sail.absorptance", "sail.band_lo_ratio", "sail.band_hi_ratio")
+
+
+def _known_sections() -> str:
+    return ", ".join([*SCHEMA, *EXTRA_SECTIONS, "name"])
+
+
+def _split_key(key: Any) -> tuple[str, str]:
+    """Check a dotted key ``section.field``; return (section, field)."""
+    if not isinstance(key, str):
+        raise ScenarioError(f"scenario key {short_repr(key)} must be a dotted string such as 'laser.power_W'")
     parts = key.split(".")
+    if len(parts) == 1 and (key in SCHEMA or key in EXTRA_SECTIONS):
+        raise ScenarioError(f"override key {short_repr(key)} needs a field, e.g. '{key}.<field>'")
+    if len(parts) == 2 and parts[0] in EXTRA_SECTIONS and parts[1]:
+        return parts[0], parts[1]
     if len(parts) != 2 or parts[0] not in SCHEMA or parts[1] not in SCHEMA[parts[0]]:
-        known = ", ".join(f"{s}.{k}" for s in SCHEMA for k in SCHEMA[s])
-        raise ScenarioError(f"unknown scenario key {key!r}; known keys: {known}")
-    tree.setdefault(parts[0], {})[parts[1]] = value
+        if len(parts) >= 1 and parts[0] in SCHEMA:
+            known = ", ".join(f"{parts[0]}.{k}" for k in SCHEMA[parts[0]])
+        else:
+            known = "the fields of the sections " + _known_sections()
+        raise ScenarioError(f"unknown scenario key {short_repr(key)}; known: {known}")
+    return parts[0], parts[1]
+
+
+def _check_extra_value(path: str, value: Any) -> None:
+    if not is_small(value, _MAX_EXTRA_ITEMS):
+        raise ScenarioError(f"{path} holds more than {_MAX_EXTRA_ITEMS} values; allowed a number, a string "
+                            "or a short list")
+    if isinstance(value, str) and len(value) > _MAX_NAME_CHARS:
+        raise ScenarioError(f"{path} = {short_repr(value)} is too long; allowed at most {_MAX_NAME_CHARS} characters")
 
 
 def build_scenario(
@@ -251,53 +331,117 @@ def build_scenario(
 ) -> Scenario:
     """Merge ``data`` (and dotted ``overrides``) onto :data:`DEFAULTS` and validate.
 
+    ``overrides`` may set any field of :data:`SCHEMA` and of the sections of
+    :data:`EXTRA_SECTIONS` (``thermal.limit_K``, ``env.spectrum_bins``...).
+
     Raises
     ------
     ScenarioError
-        For an unknown section or key, a wrong type, or a value out of range.
+        For an unknown section or key, a wrong type, a value out of range, or a
+        field that has no effect in the chosen model (a sail reflectance with a
+        perfect sail...), with a one-line message naming the field.
     """
     if not isinstance(data, Mapping):
-        raise ScenarioError(f"a scenario must be a mapping, got {type(data).__name__}")
+        raise ScenarioError(f"a scenario must be a mapping of sections, got {type(data).__name__}; "
+                            f"sections: {_known_sections()}")
     tree = copy.deepcopy(DEFAULTS)
     extra: dict[str, Any] = {}
+    given: set[str] = set()
     for sec, body in data.items():
         if sec == "name":
             continue
+        if sec in EXTRA_SECTIONS:
+            if body is not None and not isinstance(body, Mapping):
+                raise ScenarioError(f"section {sec!r} must be a mapping, got {type(body).__name__}")
+            for key, value in (body or {}).items():
+                if not isinstance(key, str):
+                    raise ScenarioError(f"section {sec!r} has a key {short_repr(key)} that is not a string")
+                _check_extra_value(f"{sec}.{key}", value)
+            extra[sec] = copy.deepcopy(body)
+            continue
         if sec not in SCHEMA:
-            if sec in ("env", "thermal", "randomization"):
-                extra[sec] = copy.deepcopy(body)
-                continue
-            raise ScenarioError(f"unknown scenario section {sec!r}; known: {', '.join(SCHEMA)}")
+            raise ScenarioError(f"unknown scenario section {short_repr(sec)}; known: {_known_sections()}")
         if not isinstance(body, Mapping):
-            raise ScenarioError(f"section {sec!r} must be a mapping")
+            raise ScenarioError(f"section {sec!r} must be a mapping, got {type(body).__name__}")
         for key, value in body.items():
-            _set_dotted(tree, f"{sec}.{key}", value)
+            _, fld = _split_key(f"{sec}.{key}" if isinstance(key, str) else key)
+            tree[sec][fld] = value
+            given.add(f"{sec}.{fld}")
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise ScenarioError(f"overrides must be a mapping of dotted keys, got {type(overrides).__name__}")
+    overridden: set[str] = set()
     for key, value in (overrides or {}).items():
-        _set_dotted(tree, key, value)
+        sec, fld = _split_key(key)
+        if sec in EXTRA_SECTIONS:
+            _check_extra_value(key, value)
+            body = extra.get(sec)
+            extra[sec] = {**(body or {}), fld: copy.deepcopy(value)}
+        else:
+            tree[sec][fld] = value
+            given.add(key)
+            overridden.add(key)
     sections = {}
     for sec, fields in SCHEMA.items():
         vals = {}
         for key, spec in fields.items():
-            if key not in tree[sec]:
-                raise ScenarioError(f"missing field {sec}.{key}; allowed {spec.allowed()}")
             vals[key] = _validate_leaf(f"{sec}.{key}", spec, tree[sec][key])
         sections[sec] = Section(vals)
-    s = Scenario(name=str(name or data.get("name", "custom")), extra=extra, **sections)
+    if name is None:
+        name = data.get("name", "custom")
+    if not isinstance(name, str) or len(name) > 200:
+        raise ScenarioError(f"name = {short_repr(name)} must be a string of at most 200 characters")
+    s = Scenario(name=name, extra=extra, **sections)
     _cross_checks(s)
+    _check_inert(s, given, overridden)
+    for sec, target in EXTRA_SECTIONS.items():
+        if sec in extra:
+            module, func = target.split(":")
+            getattr(importlib.import_module(module), func)(s)
     return s
+
+
+def _value(s: Scenario, path: str) -> Any:
+    sec, key = path.split(".")
+    return getattr(getattr(s, sec), key)
+
+
+def _check_inert(s: Scenario, given: set[str], overridden: set[str]) -> None:
+    """Refuse a field set to a non-default value that the chosen model never reads."""
+    for path, model, users in _USED_ONLY_BY:
+        sec, key = path.split(".")
+        if path in given and _value(s, model) not in users and _value(s, path) != DEFAULTS[sec][key]:
+            raise ScenarioError(
+                f"{path} = {short_repr(_value(s, path))} has no effect with {model} = {_value(s, model)!r}; "
+                f"allowed only with {model} " + " or ".join(repr(u) for u in users)
+            )
+    gm = s.ground_mirror.mirror
+    for path, idle in (("ground_mirror.fill_factor", ("none",)), ("ground_mirror.cutoff_ratio", ("none", "constant"))):
+        sec, key = path.split(".")
+        if path in given and gm in idle and _value(s, path) != DEFAULTS[sec][key]:
+            raise ScenarioError(
+                f"{path} = {short_repr(_value(s, path))} has no effect with ground_mirror.mirror = {gm!r}; "
+                f"allowed only with a ground mirror other than " + " or ".join(repr(u) for u in idle)
+            )
+    if "thermal" in s.extra and ((s.extra.get("thermal") or {}).get("model", "band") == "band"):
+        hit = sorted(overridden & set(_SAIL_OPTICS))
+        if hit:
+            raise ScenarioError(
+                f"{hit[0]} has no effect with thermal.model = 'band' (the band model supplies the sail's "
+                "optics); allowed: thermal.variant, thermal.absorptance_in_band, thermal.emissivity_ir"
+            )
 
 
 def _cross_checks(s: Scenario) -> None:
     sm = s.sail.mirror
     if sm not in ("perfect", "band", "constant") and not _is_design(sm):
         raise ScenarioError(
-            f"sail.mirror = {sm!r} is not allowed; allowed 'perfect', 'band', 'constant', "
+            f"sail.mirror = {short_repr(sm)} is not allowed; allowed 'perfect', 'band', 'constant', "
             "or a mirror design under configs/mirrors/ (e.g. 'M_S1') or a path to one"
         )
     gm = s.ground_mirror.mirror
     if gm not in ("highpass", "none", "constant") and not _is_design(gm):
         raise ScenarioError(
-            f"ground_mirror.mirror = {gm!r} is not allowed; allowed 'highpass', 'none', 'constant', "
+            f"ground_mirror.mirror = {short_repr(gm)} is not allowed; allowed 'highpass', 'none', 'constant', "
             "or a mirror design under configs/mirrors/ (e.g. 'M_DE')"
         )
     if s.sail.reflectance + s.sail.absorptance > 1.0:
@@ -306,13 +450,19 @@ def _cross_checks(s: Scenario) -> None:
             "exceeds 1; allowed R + A <= 1"
         )
     if s.sail.band_lo_ratio >= s.sail.band_hi_ratio:
-        raise ScenarioError("sail.band_lo_ratio must be below sail.band_hi_ratio")
+        raise ScenarioError(
+            f"sail.band_lo_ratio = {s.sail.band_lo_ratio!r} must be below sail.band_hi_ratio = "
+            f"{s.sail.band_hi_ratio!r}; allowed lo < hi"
+        )
 
 
 def _is_design(name: str) -> bool:
-    return (CONFIG_DIR / "mirrors" / f"{name}.yaml").exists() or (
-        name.endswith((".yaml", ".yml")) and Path(name).exists()
-    )
+    try:
+        return (CONFIG_DIR / "mirrors" / f"{name}.yaml").exists() or (
+            name.endswith((".yaml", ".yml")) and Path(name).is_file()
+        )
+    except (OSError, ValueError):  # a name too long for the file system, or with a NUL byte
+        return False
 
 
 def scenario_names() -> list[str]:
@@ -324,31 +474,82 @@ def load_scenario(
     scenario: str | Path | Mapping[str, Any] | Scenario = "seed",
     overrides: Mapping[str, Any] | None = None,
 ) -> Scenario:
-    """Load and validate a scenario: a name under ``configs/scenarios``, a YAML path, a dict, or a Scenario."""
+    """Load and validate a scenario: a name under ``configs/scenarios``, a YAML path, a dict, or a Scenario.
+
+    A file is read with the limits of :mod:`mdep_env.yaml_input` (size, aliases,
+    duplicated keys); its errors start with the file's path and, where the field's
+    line is known, ``path:line:``.
+    """
     if isinstance(scenario, Scenario):
         return scenario.replace(overrides or {}) if overrides else scenario
     if isinstance(scenario, Mapping):
         return build_scenario(scenario, overrides)
+    if not isinstance(scenario, (str, Path)):
+        raise ScenarioError(f"scenario = {short_repr(scenario)} must be a name, a YAML path, a mapping or a Scenario")
+    if isinstance(scenario, str) and (len(scenario) > _MAX_NAME_CHARS or "\0" in scenario):
+        raise ScenarioError(f"scenario = {short_repr(scenario)} is not a usable name or path")
     p = Path(scenario)
     if not p.suffix:
         p = SCENARIO_DIR / f"{scenario}.yaml"
         if not p.exists():
             raise ScenarioError(
-                f"unknown scenario {str(scenario)!r}; known: {', '.join(scenario_names())} (or a YAML path)"
+                f"unknown scenario {short_repr(str(scenario))}; known: {', '.join(scenario_names())} (or a YAML path)"
             )
-    if not p.exists():
-        raise ScenarioError(f"scenario file {str(p)!r} does not exist")
-    with open(p) as fh:
-        data = yaml.safe_load(fh) or {}
-    return build_scenario(data, overrides, name=data.get("name", p.stem) if isinstance(data, Mapping) else None)
+    try:
+        exists = p.is_file()
+    except OSError:
+        exists = False
+    if not exists:
+        raise ScenarioError(f"scenario file {short_repr(str(p))} does not exist (or is not a file)")
+    try:
+        data = load_yaml_file(p)
+    except YAMLInputError as exc:
+        raise ScenarioError(str(exc)) from None
+    if data is None:
+        data = {}
+    name = data.get("name", p.stem) if isinstance(data, Mapping) else None
+    try:
+        return build_scenario(data, overrides, name=name if isinstance(name, str) else None)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{_where_in_file(p, str(exc), overrides or {})}: {exc}") from None
+
+
+_DOTTED = re.compile(r"[A-Za-z_]\w*\.\w+")
+_QUOTED = re.compile(r"'(\w+)'")
+
+
+def _where_in_file(path: Path, message: str, overrides: Mapping[str, Any]) -> str:
+    """``path:line`` of the field (else the quoted name) a message starts with, where the file sets it."""
+    lines = key_lines(path)
+    head = message[:300]
+    dotted, quoted = _DOTTED.search(head), _QUOTED.search(head)
+    for key in (dotted.group(0) if dotted else None, quoted.group(1) if quoted else None):
+        if key in overrides:
+            return f"{path} (override {key})"
+        if key in lines:
+            return f"{path}:{lines[key]}"
+    return str(path)
 
 
 def parse_set(items: list[str]) -> dict[str, Any]:
-    """Parse ``KEY=VALUE`` strings (values as YAML scalars) into an overrides dict."""
+    """Parse ``KEY=VALUE`` strings (values as YAML scalars) into an overrides dict.
+
+    A value is at most :data:`~mdep_env.yaml_input.MAX_VALUE_CHARS` characters and
+    read with the limits of :mod:`mdep_env.yaml_input`; a key given twice is an error.
+    """
     out: dict[str, Any] = {}
     for item in items:
         if "=" not in item:
-            raise ScenarioError(f"--set expects KEY=VALUE, got {item!r}")
+            raise ScenarioError(f"--set expects KEY=VALUE, got {short_repr(item)}")
         key, raw = item.split("=", 1)
-        out[key.strip()] = yaml.safe_load(raw)
+        key = key.strip()
+        if len(raw) > MAX_VALUE_CHARS:
+            raise ScenarioError(f"--set {short_repr(key)}: the value has {len(raw)} characters; "
+                                f"allowed at most {MAX_VALUE_CHARS}")
+        if key in out:
+            raise ScenarioError(f"--set {short_repr(key)} is given twice; allowed once")
+        try:
+            out[key] = load_yaml_text(raw, f"--set {key}")
+        except YAMLInputError as exc:
+            raise ScenarioError(str(exc)) from None
     return out

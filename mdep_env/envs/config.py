@@ -6,7 +6,6 @@ Parsing lives here so that :mod:`mdep_env.envs.mdep` holds only the environment.
 
 from __future__ import annotations
 
-import copy
 import copyreg
 import math
 from collections.abc import Mapping, Sequence
@@ -14,9 +13,16 @@ from typing import Any
 
 import numpy as np
 
-from mdep_env.scenario import Scenario, ScenarioError, Section, build_scenario, load_scenario
+from mdep_env.scenario import Scenario, ScenarioError, Section, load_scenario, short_repr
 
-__all__ = ["ACTION_NAMES", "ENV_DEFAULTS", "RANDOMIZATION_KEYS", "load_env_scenario"]
+__all__ = [
+    "ACTION_NAMES",
+    "ENV_DEFAULTS",
+    "RANDOMIZATION_KEYS",
+    "load_env_scenario",
+    "validate_env_section",
+    "validate_randomization_section",
+]
 
 ACTION_NAMES: tuple[str, ...] = ("power_fraction", "cutoff_ratio", "focus_ratio")
 """The three ground controls, in action-vector order (fixed ones are dropped)."""
@@ -47,7 +53,6 @@ ENV_DEFAULTS: dict[str, Any] = {
 RANDOMIZATION_KEYS: tuple[str, ...] = ("reflectance", "absorptance", "q0", "payload_ratio")
 """Keys of the ``randomization`` section (see :class:`MDEPEnv`)."""
 
-_EXTRA_SECTIONS = ("env", "randomization", "thermal")
 
 
 def _reduce_section(sec: Section):
@@ -67,40 +72,24 @@ def load_env_scenario(
 ) -> Scenario:
     """Load a scenario and apply dotted overrides, including ``env.*``, ``randomization.*`` and ``thermal.*``.
 
-    Physical keys (``laser.power_W``...) are validated by :func:`mdep_env.scenario.load_scenario`;
-    the ``env`` and ``randomization`` values are validated when the env is built.
+    Every section is validated (:func:`mdep_env.scenario.build_scenario` calls
+    :func:`validate_env_section` and :func:`validate_randomization_section`).
     """
-    phys: dict[str, Any] = {}
-    extra: dict[str, Any] = {}
-    for key, value in (overrides or {}).items():
-        if not isinstance(key, str):
-            raise ScenarioError(f"override key {key!r} must be a dotted string such as 'laser.power_W'")
-        sec = key.split(".", 1)[0]
-        if sec in _EXTRA_SECTIONS:
-            if "." not in key:
-                raise ScenarioError(f"override key {key!r} needs a field, e.g. '{sec}.<field>'")
-            extra[key] = value
-        else:
-            phys[key] = value
-    s = load_scenario(scenario, phys or None)
-    if not extra:
-        return s
-    data = s.to_dict()
-    for key, value in extra.items():
-        sec, fld = key.split(".", 1)
-        body = data.get(sec)
-        if body is None:
-            body = {}
-        elif not isinstance(body, Mapping):
-            raise ScenarioError(f"section {sec!r} must be a mapping, got {type(body).__name__}")
-        body = dict(body)
-        body[fld] = copy.deepcopy(value)
-        data[sec] = body
-    return build_scenario(data, name=s.name)
+    return load_scenario(scenario, overrides)
+
+
+def validate_env_section(s: Scenario) -> None:
+    """Validate the scenario's ``env`` section (unknown keys, types, ranges); raise :class:`ScenarioError`."""
+    _env_options(s, {})
+
+
+def validate_randomization_section(s: Scenario) -> None:
+    """Validate the scenario's ``randomization`` section; raise :class:`ScenarioError`."""
+    _randomization(s.extra.get("randomization"), s)
 
 
 def _bad(path: str, value: Any, allowed: str) -> ScenarioError:
-    return ScenarioError(f"{path} = {value!r} is out of range; allowed {allowed}")
+    return ScenarioError(f"{path} = {short_repr(value)} is out of range; allowed {allowed}")
 
 
 def _as_float(
@@ -109,11 +98,13 @@ def _as_float(
     lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
     allowed = f"{lb}{lo:g}, {hi:g}{rb}"
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating, str)):
-        raise ScenarioError(f"{path} = {value!r} must be a number; allowed {allowed}")
+        raise ScenarioError(f"{path} = {short_repr(value)} must be a number; allowed {allowed}")
     try:
         x = float(value)
     except ValueError:
-        raise ScenarioError(f"{path} = {value!r} must be a number; allowed {allowed}") from None
+        raise ScenarioError(f"{path} = {short_repr(value)} must be a number; allowed {allowed}") from None
+    except OverflowError:  # an int beyond the float range
+        x = math.inf
     if not math.isfinite(x) or x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi):
         raise _bad(path, value, allowed)
     return x
@@ -122,12 +113,12 @@ def _as_float(
 def _as_bool(path: str, value: Any) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
-    raise ScenarioError(f"{path} = {value!r} must be a boolean (true/false)")
+    raise ScenarioError(f"{path} = {short_repr(value)} must be a boolean (true/false)")
 
 
 def _as_int(path: str, value: Any, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ScenarioError(f"{path} = {value!r} must be an integer; allowed [{lo}, {hi}]")
+        raise ScenarioError(f"{path} = {short_repr(value)} must be an integer; allowed [{lo}, {hi}]")
     if not lo <= int(value) <= hi:
         raise _bad(path, value, f"[{lo}, {hi}]")
     return int(value)
@@ -135,12 +126,12 @@ def _as_int(path: str, value: Any, lo: int, hi: int) -> int:
 
 def _as_range(path: str, value: Any, lo: float, hi: float) -> tuple[float, float]:
     if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 2:
-        raise ScenarioError(f"{path} = {value!r} must be a pair [low, high] within [{lo:g}, {hi:g}]")
+        raise ScenarioError(f"{path} = {short_repr(value)} must be a pair [low, high] within [{lo:g}, {hi:g}]")
     a = _as_float(f"{path}[0]", value[0], lo, hi)
     b = _as_float(f"{path}[1]", value[1], lo, hi)
     if not a < b:
         raise ScenarioError(
-            f"{path} = {value!r} must have low < high (a constant control belongs in env.fixed)"
+            f"{path} = {short_repr(value)} must have low < high (a constant control belongs in env.fixed)"
         )
     return a, b
 
@@ -151,9 +142,11 @@ def _env_options(s: Scenario, kwargs: Mapping[str, Any]) -> dict[str, Any]:
     if not isinstance(raw, Mapping):
         raise ScenarioError(f"section 'env' must be a mapping, got {type(raw).__name__}")
     for src in (raw, kwargs):
-        unknown = sorted(set(src) - set(ENV_DEFAULTS))
+        unknown = sorted(str(k) for k in set(src) - set(ENV_DEFAULTS))
         if unknown:
-            raise ScenarioError(f"unknown env option(s) {unknown}; known: {', '.join(ENV_DEFAULTS)}")
+            raise ScenarioError(
+                f"unknown env option(s) {short_repr(unknown)}; known: {', '.join(ENV_DEFAULTS)}"
+            )
     o = {**ENV_DEFAULTS, **raw, **kwargs}
     t_f = s.launch.t_final_s
     out: dict[str, Any] = {}
@@ -181,7 +174,7 @@ def _env_options(s: Scenario, kwargs: Mapping[str, Any]) -> dict[str, Any]:
     )
     led = o["info_ledger"]
     if led not in ("step", "end", "none"):
-        raise ScenarioError(f"env.info_ledger = {led!r} is not allowed; allowed one of 'step', 'end', 'none'")
+        raise ScenarioError(f"env.info_ledger = {short_repr(led)} is not allowed; allowed one of 'step', 'end', 'none'")
     out["info_ledger"] = led
     fixed = o["fixed"]
     if fixed is None:
@@ -190,12 +183,12 @@ def _env_options(s: Scenario, kwargs: Mapping[str, Any]) -> dict[str, Any]:
         fixed = {name: None for name in fixed}
     elif not isinstance(fixed, Mapping):
         raise ScenarioError(
-            f"env.fixed = {fixed!r} must be a mapping {{control: value or null}} or a list of controls; "
+            f"env.fixed = {short_repr(fixed)} must be a mapping {{control: value or null}} or a list of controls; "
             f"controls: {', '.join(ACTION_NAMES)}"
         )
     for name in fixed:
         if name not in ACTION_NAMES:
-            raise ScenarioError(f"env.fixed has unknown control {name!r}; allowed {', '.join(ACTION_NAMES)}")
+            raise ScenarioError(f"env.fixed has unknown control {short_repr(name)}; allowed {', '.join(ACTION_NAMES)}")
     out["fixed"] = dict(fixed)
     return out
 
@@ -208,9 +201,11 @@ def _randomization(
         return {}
     if not isinstance(raw, Mapping):
         raise ScenarioError(f"{where} must be a mapping with keys {', '.join(RANDOMIZATION_KEYS)}")
-    unknown = sorted(set(raw) - set(RANDOMIZATION_KEYS))
+    unknown = sorted(str(k) for k in set(raw) - set(RANDOMIZATION_KEYS))
     if unknown:
-        raise ScenarioError(f"unknown {where} key(s) {unknown}; known: {', '.join(RANDOMIZATION_KEYS)}")
+        raise ScenarioError(
+            f"unknown {where} key(s) {short_repr(unknown)}; known: {', '.join(RANDOMIZATION_KEYS)}"
+        )
     abs_range = {
         "reflectance": (0.0, 2.0),
         "absorptance": (0.0, 1.0),
@@ -225,11 +220,11 @@ def _randomization(
         if isinstance(val, Sequence) and not isinstance(val, str):
             lo, hi = abs_range[key]
             if len(val) != 2:
-                raise ScenarioError(f"{path} = {val!r} must be a pair [low, high] within [{lo:g}, {hi:g}]")
+                raise ScenarioError(f"{path} = {short_repr(val)} must be a pair [low, high] within [{lo:g}, {hi:g}]")
             a = _as_float(f"{path}[0]", val[0], lo, hi)
             b = _as_float(f"{path}[1]", val[1], lo, hi)
             if a > b:
-                raise ScenarioError(f"{path} = {val!r} must have low <= high")
+                raise ScenarioError(f"{path} = {short_repr(val)} must have low <= high")
             if key == "q0" and a == 0.0:
                 raise _bad(f"{path}[0]", val[0], "(0, 1e16] m")
             out[key] = ("abs", a, b)
