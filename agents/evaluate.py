@@ -20,7 +20,6 @@ mean Delta v/c per PJ of laser energy. ``<out>/episodes.json`` holds every episo
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -212,16 +211,24 @@ def evaluate(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0])
+    from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int
+
+    ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0])
     ap.add_argument("--policies", nargs="+", default=list(DEFAULT_POLICIES))
-    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--episodes", type=bounded_int(1, 10**6), default=100)
     ap.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
     ap.add_argument("--out", default="out/agents")
     ap.add_argument("--env-kwargs", default=None, help="JSON keyword arguments of gym.make, e.g. '{\"overrides\": {...}}'")
     ap.add_argument("--no-figures", action="store_true")
-    ap.add_argument("--seed-offset", type=int, default=0, help="seeds seed_offset .. seed_offset + N - 1")
+    ap.add_argument("--seed-offset", type=bounded_int(0, 2**31), default=0,
+                    help="seeds seed_offset .. seed_offset + N - 1")
     a = ap.parse_args(argv)
-    kw = json.loads(a.env_kwargs) if a.env_kwargs else None
+    try:
+        kw = json.loads(a.env_kwargs) if a.env_kwargs else None
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"--env-kwargs is not JSON ({exc}); allowed a JSON object") from None
+    if kw is not None and not isinstance(kw, dict):
+        raise UsageError(f"--env-kwargs must be a JSON object, got {type(kw).__name__}")
     results, _ = evaluate(
         a.policies, a.episodes, a.scenarios, a.out, kw, figures=not a.no_figures, seed_offset=a.seed_offset
     )
@@ -230,4 +237,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mdep_env.cli_errors import run_command
+
+    sys.exit(run_command(main, "python -m agents.evaluate"))

@@ -21,7 +21,6 @@ with the resolved settings), ``meta.json`` (timesteps, wall time, steps/s), ``mo
 
 from __future__ import annotations
 
-import argparse
 import copy
 import importlib
 import json
@@ -419,16 +418,20 @@ def _checkpoint_vecnormalize(ckpt: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n\n")[0])
+    from mdep_env.cli_errors import ArgumentParser, bounded_float, bounded_int
+
+    ap = ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", required=True, help="rl-zoo3-style YAML, e.g. configs/ppo/default.yaml")
     ap.add_argument("--env", default=None, help="top-level key (env id) to use; default: the first MDEP id")
     ap.add_argument("--out", default=None, help="run folder (default runs/<config>-<time>)")
-    ap.add_argument("--seed", type=int, default=None)
-    ap.add_argument("--n-timesteps", type=int, default=None, help="override n_timesteps (total, also on resume)")
+    ap.add_argument("--seed", type=bounded_int(0, 2**32 - 1), default=None)
+    ap.add_argument("--n-timesteps", type=bounded_int(1, 10**12), default=None,
+                    help="override n_timesteps (total, also on resume), >= 1")
     ap.add_argument("--resume", default=None, help="a checkpoint .zip to continue from")
     ap.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in <run>/tb (needs tensorboard)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    ap.add_argument("--max-minutes", type=float, default=None, help="stop cleanly after this wall time")
+    ap.add_argument("--max-minutes", type=bounded_float(0.0, 1e7, lo_open=True), default=None,
+                    help="stop cleanly after this wall time, minutes (> 0)")
     ap.add_argument("--ship", default=None, help="after training, copy model + statistics + config to this folder")
     ap.add_argument(
         "--vec-env",
@@ -466,4 +469,6 @@ def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Pat
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mdep_env.cli_errors import run_command
+
+    sys.exit(run_command(main, "python -m agents.train"))

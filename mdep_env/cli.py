@@ -10,13 +10,9 @@ import time
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from mdep_env.physics.cavity import Simulator
-    from mdep_env.scenario import ScenarioError, load_scenario, parse_set
+    from mdep_env.scenario import load_scenario, parse_set
 
-    try:
-        scenario = load_scenario(args.scenario, parse_set(args.set or []))
-    except ScenarioError as exc:
-        print(f"mdep simulate: {exc}", file=sys.stderr)
-        return 2
+    scenario = load_scenario(args.scenario, parse_set(args.set or []))
     thermal = None
     if "thermal" in scenario.extra or args.thermal:
         from mdep_env.physics.sail_thermal import thermal_for_scenario
@@ -29,6 +25,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     summary = result.summary()
     summary["wall_time_s"] = wall
+    if thermal is not None:
+        summary.update(_thermal_verdict(result, thermal.limit_K, thermal.failure_K))
+        if summary["sail_destroyed"]:
+            print(f"mdep simulate: warning: the sail is destroyed: its temperature passes thermal.failure_K = "
+                  f"{thermal.failure_K:g} K at t = {summary['failure_time_s']:.6g} s (peak "
+                  f"{result.peak_temperature_K:.6g} K); the launch after that is not physical", file=sys.stderr)
+        elif summary["overheated"]:
+            print(f"mdep simulate: warning: the peak temperature {result.peak_temperature_K:.6g} K passes "
+                  f"thermal.limit_K = {thermal.limit_K:g} K (the materials' stability limit)", file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -52,6 +57,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _thermal_verdict(result, limit_K: float, failure_K: float) -> dict[str, object]:
+    """Whether the sail passed its stability limit and its failure temperature (and when it first failed)."""
+    import numpy as np
+
+    peak = result.peak_temperature_K
+    failed = bool(peak > failure_K)
+    t_fail = None
+    if failed:
+        over = np.flatnonzero(np.asarray(result.temperature_K) > failure_K)
+        t_fail = float(result.t_s[over[0]]) if over.size else float(result.final.t_s)
+    return {"overheated": bool(peak > limit_K), "sail_destroyed": failed, "failure_time_s": t_fail,
+            "limit_K": float(limit_K), "failure_K": float(failure_K)}
+
+
 # commands that hand their arguments to a module's main(argv): (module, help)
 DELEGATES = {
     "design-mirror": ("mdep_env.optics.design", "design the ground mirror M_DE by global optimisation"),
@@ -64,7 +83,9 @@ DELEGATES = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mdep", description="mdep-env: relativistic lightsails with photon recycling")
+    from mdep_env.cli_errors import ArgumentParser
+
+    p = ArgumentParser(prog="mdep", description="mdep-env: relativistic lightsails with photon recycling")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run one launch and print its figures of merit")
     s.add_argument("scenario", nargs="?", default="seed", help="a name under configs/scenarios or a YAML path")
@@ -80,13 +101,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run a command; a bad input exits with code 2 and one line on stderr (:mod:`mdep_env.cli_errors`)."""
+    from mdep_env.cli_errors import run_command
+
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in DELEGATES:
         import importlib
 
-        return int(importlib.import_module(DELEGATES[argv[0]][0]).main(argv[1:]) or 0)
-    args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+        module = importlib.import_module(DELEGATES[argv[0]][0])
+        return run_command(module.main, f"mdep {argv[0]}", argv[1:])
+
+    def _run(args_: list[str] | None) -> int:
+        args = build_parser().parse_args(args_)
+        return int(args.func(args) or 0)
+
+    prog = f"mdep {argv[0]}" if argv and not argv[0].startswith("-") else "mdep"
+    return run_command(_run, prog, argv)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from mdep_env.envs.config import (
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
-from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario
+from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario, short_repr
 
 __all__ = [
     "ACTION_NAMES",
@@ -466,20 +466,16 @@ class MDEPEnv(gym.Env):
         return np.clip(a, -1.0, 1.0)
 
     def _validate_action(self, action: Any) -> np.ndarray:
+        expected = f"expected shape ({self._na},): [{', '.join(self.action_names)}], real numbers in [-1, 1]"
         try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"action {action!r} is not numeric; expected {self._na} floats in [-1, 1] "
-                f"({', '.join(self.action_names)})"
-            ) from None
-        if a.shape != (self._na,):
-            if a.size != self._na:
-                raise ValueError(
-                    f"action has shape {a.shape}; expected ({self._na},) = "
-                    f"[{', '.join(self.action_names)}], each in [-1, 1]"
-                )
-            a = a.reshape(self._na)
+            raw = np.asarray(action)
+        except (TypeError, ValueError):  # ragged nesting, or an object numpy cannot hold
+            raise ValueError(f"action {short_repr(action)} is not an array of numbers; {expected}") from None
+        if raw.dtype.kind not in "iuf":  # complex, bool, strings and objects are refused, not cast
+            raise ValueError(f"action {short_repr(action)} has dtype {raw.dtype}; {expected}")
+        if raw.shape != (self._na,):
+            raise ValueError(f"action has shape {raw.shape}; {expected}")
+        a = raw.astype(np.float64, copy=False)
         lo = a.min()
         hi = a.max()
         if lo >= -1.0 and hi <= 1.0:
@@ -503,20 +499,30 @@ class MDEPEnv(gym.Env):
         super().reset(seed=seed)
         rand = self._rand
         overrides: dict[str, Any] = {}
+        if options is not None and not isinstance(options, Mapping):
+            raise ScenarioError(
+                f"reset options = {short_repr(options)} must be a dict (or None) with the keys "
+                "'randomization', 'overrides'"
+            )
         if options:
-            unknown = sorted(set(options) - {"randomization", "overrides"})
+            unknown = sorted(str(k) for k in set(options) - {"randomization", "overrides"})
             if unknown:
-                raise ScenarioError(f"unknown reset option(s) {unknown}; known: 'randomization', 'overrides'")
+                raise ScenarioError(
+                    f"unknown reset option(s) {short_repr(unknown)}; known: 'randomization', 'overrides'"
+                )
             if options.get("randomization") is not None:
                 rand = _randomization(options["randomization"], self.scenario, "options.randomization")
             ov = options.get("overrides") or {}
             if not isinstance(ov, Mapping):
-                raise ScenarioError("options.overrides must be a mapping of dotted scenario keys")
+                raise ScenarioError(
+                    f"options.overrides = {short_repr(ov)} must be a mapping of dotted scenario keys "
+                    "such as 'launch.q0_m'"
+                )
             for key in ov:
-                sec = str(key).split(".", 1)[0]
+                sec = key.split(".", 1)[0] if isinstance(key, str) else None
                 if sec not in SCHEMA:
                     raise ScenarioError(
-                        f"options.overrides key {key!r} is not a scenario field; "
+                        f"options.overrides key {short_repr(key)} is not a scenario field; "
                         f"allowed sections {', '.join(SCHEMA)}"
                     )
             overrides = dict(ov)

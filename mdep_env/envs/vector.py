@@ -40,6 +40,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from mdep_env.envs.main_guard import MAIN_GUARD_HINT, check_main_guard
 from mdep_env.envs.mdep import MDEPEnv
 
 __all__ = ["InfoCodec", "MDEPVectorEnv"]
@@ -508,6 +509,7 @@ class MDEPVectorEnv(VectorEnv):
         **env_kwargs: Any,
     ) -> None:
         self.closed = True  # until the workers are up
+        self._started = False  # until every worker has answered its start-up
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} is invalid; allowed an integer >= 1")
         num_envs = int(num_envs)
@@ -537,6 +539,8 @@ class MDEPVectorEnv(VectorEnv):
             start_method = "forkserver" if "forkserver" in methods else "spawn"
         if start_method not in methods:
             raise ValueError(f"start_method = {start_method!r} is invalid; allowed {', '.join(methods)}")
+        if num_workers > 1:
+            check_main_guard(start_method)
 
         # the probe validates the keywords, gives the spaces and the info layout, and compiles
         # (or loads) the kernel once before the workers load it from numba's cache
@@ -619,6 +623,7 @@ class MDEPVectorEnv(VectorEnv):
             self._local = _Block(0, *self._blocks[0], (env_kwargs, wrappers), self._buf, self.codec, mode)
             self.closed = False
             self._gather(range(1, nw), local=None, spin_s=0.0)  # the workers' start-up replies
+            self._started = True
         except BaseException:
             self._terminate()
             raise
@@ -640,9 +645,11 @@ class MDEPVectorEnv(VectorEnv):
             p.join(timeout=1.0)
             code = p.exitcode
             self._terminate()
+            starting = not self._started
             raise RuntimeError(
                 f"MDEPVectorEnv worker {w} (sub-envs {self._blocks[w][0]}..{self._blocks[w][1] - 1}) "
-                f"died (exit code {code})"
+                f"died (exit code {code})" + (f" while starting; if the script has no main guard, {MAIN_GUARD_HINT}"
+                                              if starting else "")
             ) from None
         if status == "error":
             exc, tb = payload

@@ -11,17 +11,18 @@ in band and 0.9 below it; see docs/thermal.md).
 
 from __future__ import annotations
 
-import argparse
 import math
 
 import numpy as np
 
+from mdep_env.cli_errors import ArgumentParser, bounded_float, bounded_int, run_command
 from mdep_env.physics.cavity import Simulator
 from mdep_env.physics.sail_thermal import thermal_for_scenario
 from mdep_env.scenario import load_scenario
 
 D_SAIL_M = 10.0
 SIGMA = 3e-3
+MAX_POINTS = 200
 
 
 def study(cutoffs: np.ndarray, q0_over_lrel: float, t_final_s: float, variant: str = "nominal",
@@ -44,10 +45,12 @@ def study(cutoffs: np.ndarray, q0_over_lrel: float, t_final_s: float, variant: s
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="mdep cutoff-study", description=__doc__.splitlines()[0])
+    p = ArgumentParser(prog="mdep cutoff-study", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="cutoff_study.png")
-    p.add_argument("--points", type=int, default=15)
-    p.add_argument("--t-final", type=float, default=2000.0, help="launch duration, s")
+    p.add_argument("--points", type=bounded_int(1, MAX_POINTS), default=15,
+                   help=f"cut-off ratios from 0.3 to 1.0 (1 ... {MAX_POINTS}; two launches each)")
+    p.add_argument("--t-final", type=bounded_float(0.0, 1e9, lo_open=True), default=2000.0,
+                   help="launch duration, s (0, 1e9]")
     p.add_argument("--variant", choices=("nominal", "low"), default="nominal")
     a = p.parse_args(argv)
     import matplotlib
@@ -81,4 +84,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_command(main, "mdep cutoff-study"))

@@ -6,8 +6,7 @@ the single reflection with the same sail (DEP, Delta v_S) and their ratio.
 
 from __future__ import annotations
 
-import argparse
-
+from mdep_env.cli_errors import ArgumentParser, bounded_float, run_command
 from mdep_env.physics.cavity import simulate
 
 SAILS = ("M_S1", "M_S2", "M_S3")
@@ -26,9 +25,9 @@ def design_table(rtol: float = 1e-9, ground: str = "M_DE") -> list[dict[str, obj
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="mdep designs", description=__doc__.splitlines()[0])
-    p.add_argument("--rtol", type=float, default=1e-9)
-    p.add_argument("--ground", default="M_DE")
+    p = ArgumentParser(prog="mdep designs", description=__doc__.splitlines()[0])
+    p.add_argument("--rtol", type=bounded_float(1e-14, 1e-2), default=1e-9, help="solver.rtol, [1e-14, 0.01]")
+    p.add_argument("--ground", default="M_DE", help="ground_mirror.mirror: a design under configs/mirrors")
     a = p.parse_args(argv)
     print(f"| convention | sail | MDEP ({a.ground}) Delta v / c | DEP Delta v_S / c | ratio |")
     print("|---|---|---|---|---|")
@@ -38,4 +37,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_command(main, "mdep designs"))

@@ -1,0 +1,111 @@
+"""Command-line errors: a bad input gives one line on stderr and exit code 2, never a traceback.
+
+Every command (``mdep ...``, ``python -m mdep_env.studies.*``, ``python -m agents.*``)
+parses its arguments with :class:`ArgumentParser` and runs under :func:`run_command`.
+
+Exit codes: 0 success, 1 a simulation that failed at run time (the solver gave up),
+2 a bad input (arguments, scenario, YAML, a file that cannot be read or written),
+130 interrupted. ``MDEP_TRACEBACK=1`` re-raises instead, for debugging.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from mdep_env.scenario import ScenarioError
+from mdep_env.yaml_input import YAMLInputError
+
+__all__ = ["ArgumentParser", "UsageError", "bounded_float", "bounded_int", "run_command"]
+
+EXIT_USAGE = 2
+EXIT_FAILED = 1
+EXIT_INTERRUPTED = 130
+
+
+class UsageError(ValueError):
+    """A command-line input is invalid (the message names the argument and what is allowed)."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """``argparse.ArgumentParser`` whose errors are one line: ``prog: error: ... (see prog --help)``."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        text = " ".join(message.split())
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {text} (see {self.prog} --help)\n")
+
+
+def _bounds(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    def fmt(x: float) -> str:
+        return str(x) if isinstance(x, int) else f"{x:g}"
+
+    lb = "(" if lo_open or lo is None else "["
+    rb = ")" if hi_open or hi is None else "]"
+    return f"{lb}{'-inf' if lo is None else fmt(lo)}, {'inf' if hi is None else fmt(hi)}{rb}"
+
+
+def bounded_int(lo: int | None = None, hi: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type`` accepting an integer in ``[lo, hi]``."""
+
+    def parse(text: str) -> int:
+        try:
+            x = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text[:40]!r} is not an integer; allowed {_bounds(lo, hi, False, False)}"
+            ) from None
+        if (lo is not None and x < lo) or (hi is not None and x > hi):
+            raise argparse.ArgumentTypeError(f"{x} is out of range; allowed {_bounds(lo, hi, False, False)}")
+        return x
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def bounded_float(
+    lo: float | None = None, hi: float | None = None, lo_open: bool = False, hi_open: bool = False
+) -> Callable[[str], float]:
+    """An argparse ``type`` accepting a finite number in the interval (closed unless ``*_open``)."""
+
+    allowed = _bounds(lo, hi, lo_open, hi_open)
+
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number; allowed {allowed}") from None
+        bad = not math.isfinite(x)
+        if lo is not None:
+            bad |= x < lo or (lo_open and x == lo)
+        if hi is not None:
+            bad |= x > hi or (hi_open and x == hi)
+        if bad:
+            raise argparse.ArgumentTypeError(f"{text[:40]} is out of range; allowed {allowed}")
+        return x
+
+    parse.__name__ = "number"
+    return parse
+
+
+def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv: Sequence[str] | None = None) -> int:
+    """Run ``main(argv)``; turn input errors into one line on stderr and an exit code (see module doc)."""
+    if os.environ.get("MDEP_TRACEBACK") == "1":
+        return int(main(None if argv is None else list(argv)) or 0)
+    try:
+        return int(main(None if argv is None else list(argv)) or 0)
+    except (ScenarioError, YAMLInputError, UsageError) as exc:
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # a path that cannot be read or written
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"{prog}: error:{where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except FloatingPointError as exc:  # the solver gave up on a valid scenario
+        print(f"{prog}: simulation failed: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
