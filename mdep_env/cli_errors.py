@@ -91,7 +91,11 @@ def bounded_float(
 
 
 def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv: Sequence[str] | None = None) -> int:
-    """Run ``main(argv)``; turn input errors into one line on stderr and an exit code (see module doc)."""
+    """Run ``main(argv)`` and return its exit code; input errors become one line on stderr (see module doc).
+
+    ``SystemExit`` (argparse's usage errors and ``--help``) is returned as its code, so
+    callers in-process get an int and ``raise SystemExit(run_command(...))`` exits with it.
+    """
     if os.environ.get("MDEP_TRACEBACK") == "1":
         return int(main(None if argv is None else list(argv)) or 0)
     try:
@@ -109,3 +113,8 @@ def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except SystemExit as exc:  # argparse's exit (help, usage errors): its code, as a return value
+        if exc.code is None or isinstance(exc.code, int):
+            return int(exc.code or 0)
+        print(exc.code, file=sys.stderr)
+        return EXIT_FAILED
