@@ -470,9 +470,10 @@ class MDEPEnv(gym.Env):
         try:
             raw = np.asarray(action)
         except (TypeError, ValueError):  # ragged nesting, or an object numpy cannot hold
-            raise ValueError(f"action {short_repr(action)} is not an array of numbers; {expected}") from None
+            raise ValueError(f"action {short_repr(action)} is not numeric (not an array); {expected}") from None
         if raw.dtype.kind not in "iuf":  # complex, bool, strings and objects are refused, not cast
-            raise ValueError(f"action {short_repr(action)} has dtype {raw.dtype}; {expected}")
+            what = {"c": "complex", "b": "boolean"}.get(raw.dtype.kind, "not numeric")
+            raise ValueError(f"action {short_repr(action)} is {what} (dtype {raw.dtype}); {expected}")
         if raw.shape != (self._na,):
             raise ValueError(f"action has shape {raw.shape}; {expected}")
         a = raw.astype(np.float64, copy=False)
