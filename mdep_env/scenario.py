@@ -231,24 +231,31 @@ class Scenario:
         return out
 
     def replace(self, overrides: Mapping[str, Any]) -> Scenario:
-        """A new validated scenario with dotted-key overrides applied."""
-        return build_scenario(self.to_dict(), overrides=overrides)
+        """A new validated scenario with dotted-key overrides applied.
+
+        The extra sections, valid already, are validated again only when an override
+        touches them or a field they depend on (:data:`_EXTRA_DEPENDS_ON`): a randomised
+        env replaces its scenario at every reset.
+        """
+        keys = {k for k in overrides if isinstance(k, str)} if isinstance(overrides, Mapping) else set()
+        stale = {k.split(".", 1)[0] for k in keys} | ({"*"} if keys & _EXTRA_DEPENDS_ON else set())
+        return build_scenario(self.to_dict(), overrides=overrides, _valid_extra=frozenset(
+            () if "*" in stale else set(self.extra) - stale))
 
 
 def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
-    v = short_repr(value)
     if spec.kind is bool:
         if isinstance(value, bool):
             return value
-        raise ScenarioError(f"{path} = {v} must be a boolean (true/false)")
+        raise ScenarioError(f"{path} = {short_repr(value)} must be a boolean (true/false)")
     if spec.kind is str:
         if not isinstance(value, str):
-            raise ScenarioError(f"{path} = {v} must be a string" + (
+            raise ScenarioError(f"{path} = {short_repr(value)} must be a string" + (
                 f"; allowed {spec.allowed()}" if spec.choices else ""))
         if spec.choices is not None and value not in spec.choices:
-            raise ScenarioError(f"{path} = {v} is not allowed; allowed {spec.allowed()}")
+            raise ScenarioError(f"{path} = {short_repr(value)} is not allowed; allowed {spec.allowed()}")
         if len(value) > _MAX_NAME_CHARS:
-            raise ScenarioError(f"{path} = {v} is too long; allowed at most {_MAX_NAME_CHARS} characters")
+            raise ScenarioError(f"{path} = {short_repr(value)} is too long; allowed at most {_MAX_NAME_CHARS} characters")
         return value
     if isinstance(value, str):
         # YAML 1.1 reads 5.0e10 (no sign in the exponent) as a string
@@ -257,7 +264,7 @@ def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
         except ValueError:
             pass
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{path} = {v} must be a number; allowed {spec.allowed()}")
+        raise ScenarioError(f"{path} = {short_repr(value)} must be a number; allowed {spec.allowed()}")
     try:
         x = float(value)
     except OverflowError:  # an int beyond the float range
@@ -268,7 +275,7 @@ def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
     if spec.hi is not None:
         bad |= x > spec.hi or (spec.hi_open and x == spec.hi)
     if bad:
-        raise ScenarioError(f"{path} = {v} is out of range; allowed {spec.allowed()}")
+        raise ScenarioError(f"{path} = {short_repr(value)} is out of range; allowed {spec.allowed()}")
     return x
 
 
@@ -279,6 +286,10 @@ EXTRA_SECTIONS: dict[str, str] = {
 }
 """Sections beside :data:`SCHEMA`, each validated by the module that uses it (``module:function``,
 called with the built :class:`Scenario`; imported only when the section is present)."""
+
+_EXTRA_DEPENDS_ON = frozenset({"launch.t_final_s", "sail.mirror"})
+"""Schema fields the extra sections' validators read (env.control_interval_s <= t_F; an absorptance
+randomisation needs a sail with an absorptance)."""
 
 _MAX_NAME_CHARS = 4096  # longest string value (a name or a path)
 _MAX_EXTRA_ITEMS = 1000  # most values in one env/thermal/randomization field, nested ones counted
@@ -327,7 +338,11 @@ def _check_extra_value(path: str, value: Any) -> None:
 
 
 def build_scenario(
-    data: Mapping[str, Any], overrides: Mapping[str, Any] | None = None, name: str | None = None
+    data: Mapping[str, Any],
+    overrides: Mapping[str, Any] | None = None,
+    name: str | None = None,
+    *,
+    _valid_extra: frozenset[str] = frozenset(),
 ) -> Scenario:
     """Merge ``data`` (and dotted ``overrides``) onto :data:`DEFAULTS` and validate.
 
@@ -344,7 +359,7 @@ def build_scenario(
     if not isinstance(data, Mapping):
         raise ScenarioError(f"a scenario must be a mapping of sections, got {type(data).__name__}; "
                             f"sections: {_known_sections()}")
-    tree = copy.deepcopy(DEFAULTS)
+    tree = {sec: dict(vals) for sec, vals in DEFAULTS.items()}  # the defaults are scalars
     extra: dict[str, Any] = {}
     given: set[str] = set()
     for sec, body in data.items():
@@ -363,10 +378,12 @@ def build_scenario(
             raise ScenarioError(f"unknown scenario section {short_repr(sec)}; known: {_known_sections()}")
         if not isinstance(body, Mapping):
             raise ScenarioError(f"section {sec!r} must be a mapping, got {type(body).__name__}")
+        fields = SCHEMA[sec]
         for key, value in body.items():
-            _, fld = _split_key(f"{sec}.{key}" if isinstance(key, str) else key)
-            tree[sec][fld] = value
-            given.add(f"{sec}.{fld}")
+            if not (isinstance(key, str) and key in fields):
+                _split_key(f"{sec}.{key}" if isinstance(key, str) else key)  # raises, naming what is known
+            tree[sec][key] = value
+            given.add(f"{sec}.{key}")
     if overrides is not None and not isinstance(overrides, Mapping):
         raise ScenarioError(f"overrides must be a mapping of dotted keys, got {type(overrides).__name__}")
     overridden: set[str] = set()
@@ -393,11 +410,21 @@ def build_scenario(
     s = Scenario(name=name, extra=extra, **sections)
     _cross_checks(s)
     _check_inert(s, given, overridden)
-    for sec, target in EXTRA_SECTIONS.items():
-        if sec in extra:
-            module, func = target.split(":")
-            getattr(importlib.import_module(module), func)(s)
+    for sec in EXTRA_SECTIONS:
+        if sec in extra and sec not in _valid_extra:
+            _section_validator(sec)(s)
     return s
+
+
+_VALIDATORS: dict[str, Any] = {}
+
+
+def _section_validator(sec: str) -> Any:
+    """The validating function of an extra section (imported on first use: those modules import this one)."""
+    if sec not in _VALIDATORS:
+        module, func = EXTRA_SECTIONS[sec].split(":")
+        _VALIDATORS[sec] = getattr(importlib.import_module(module), func)
+    return _VALIDATORS[sec]
 
 
 def _value(s: Scenario, path: str) -> Any:

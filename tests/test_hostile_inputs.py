@@ -240,6 +240,16 @@ def test_fields_used_by_the_chosen_model_are_accepted():
     assert load_scenario("seed", {"sail.reflectance": 1.0}).sail.mirror == "perfect"
 
 
+def test_replace_revalidates_the_sections_that_depend_on_a_changed_field():
+    s = load_scenario("seed", {"env.control_interval_s": 50.0, "randomization.absorptance": 0.1,
+                               "sail.mirror": "constant", "sail.reflectance": 0.8, "sail.absorptance": 0.1})
+    assert s.replace({"launch.q0_m": 1e8}).extra == s.extra
+    with pytest.raises(ScenarioError, match=r"env\.control_interval_s = 50.0 is out of range; allowed \(0, 10\]"):
+        s.replace({"launch.t_final_s": 10.0})
+    with pytest.raises(ScenarioError, match=r"randomization\.absorptance needs a sail with an absorptance"):
+        s.replace({"sail.mirror": "perfect", "sail.reflectance": 1.0, "sail.absorptance": 0.0})
+
+
 # ---------------------------------------------------------------- other commands
 
 

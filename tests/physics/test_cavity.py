@@ -102,10 +102,14 @@ def ledger_case(draw):
     ov = {"sail.mirror": sail, "ground_mirror.mirror": ground, "model.diffraction": diff,
           "launch.t_final_s": draw(st.sampled_from([30.0, 80.0])),
           "launch.q0_m": draw(st.sampled_from([3.5e7, 1e8])),
-          "laser.array_diameter_m": draw(st.sampled_from([3e4, 3e2])),
-          "ground_mirror.fill_factor": draw(st.floats(0.5, 1.0)),
-          "ground_mirror.cutoff_ratio": draw(st.sampled_from([0.0, 0.5, 0.8])),
-          "ground_mirror.reflectance": draw(st.floats(0.3, 1.0))}
+          "laser.array_diameter_m": draw(st.sampled_from([3e4, 3e2]))}
+    # only the fields the chosen ground mirror reads (the others are refused by the scenario)
+    if ground != "none":
+        ov["ground_mirror.fill_factor"] = draw(st.floats(0.5, 1.0))
+    if ground == "highpass":
+        ov["ground_mirror.cutoff_ratio"] = draw(st.sampled_from([0.0, 0.5, 0.8]))
+    if ground == "constant":
+        ov["ground_mirror.reflectance"] = draw(st.floats(0.3, 1.0))
     if sail == "constant":
         r = draw(st.floats(0.3, 0.99))
         ov["sail.reflectance"] = r
