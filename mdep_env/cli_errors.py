@@ -104,8 +104,8 @@ def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # a path that cannot be read or written
-        where = f" {exc.filename}" if exc.filename else ""
-        print(f"{prog}: error:{where}: {exc.strerror or exc}", file=sys.stderr)
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else str(exc)
+        print(f"{prog}: error: {' '.join(text.split())}", file=sys.stderr)
         return EXIT_USAGE
     except FloatingPointError as exc:  # the solver gave up on a valid scenario
         print(f"{prog}: simulation failed: {' '.join(str(exc).split())}", file=sys.stderr)

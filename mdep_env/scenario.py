@@ -330,6 +330,11 @@ def _split_key(key: Any) -> tuple[str, str]:
 
 
 def _check_extra_value(path: str, value: Any) -> None:
+    """Bound a value of an extra section before its validator (and its error messages) sees it."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 1023:
+        raise ScenarioError(f"{path} = {short_repr(value)} is out of range; allowed a number within the float range")
+    if path.startswith("thermal.") and not isinstance(value, (str, int, float, type(None))):
+        raise ScenarioError(f"{path} = {short_repr(value)} must be a number or a name (see docs/thermal.md)")
     if not is_small(value, _MAX_EXTRA_ITEMS):
         raise ScenarioError(f"{path} holds more than {_MAX_EXTRA_ITEMS} values; allowed a number, a string "
                             "or a short list")

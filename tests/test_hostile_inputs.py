@@ -146,6 +146,26 @@ def test_make_vec_without_main_guard_says_what_to_add(tmp_path):
     assert "died" not in p.stderr
 
 
+@pytest.mark.parametrize(
+    ("source", "line", "unguarded"),
+    [
+        ("import x\nenv = make()\n", 2, True),
+        ('import x\nif __name__ == "__main__":\n    env = make()\n', 3, False),
+        ('if "__main__" == __name__:\n    main()\n', 2, False),
+        ('try:\n    if __name__ == "__main__":\n        main()\nexcept KeyboardInterrupt:\n    pass\n', 3, False),
+        ("try:\n    main()\nexcept KeyboardInterrupt:\n    pass\n", 2, True),
+        ('if __name__ == "__main__":\n    pass\nelse:\n    main()\n', 4, True),
+        ("with ctx():\n    main()\n", 2, True),
+    ],
+)
+def test_main_guard_reading(tmp_path, source, line, unguarded):
+    from mdep_env.envs.main_guard import _unguarded_line
+
+    script = tmp_path / "s.py"
+    script.write_text(source)
+    assert _unguarded_line(str(script), line) is unguarded
+
+
 # ---------------------------------------------------------------- YAML: one line with file and line, exit 2
 
 
@@ -408,7 +428,13 @@ _overrides = st.dictionaries(
     max_size=3,
 )
 
-_FUZZ = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+# MDEP_FUZZ_EXAMPLES=2000 for a longer search (the default run stays at seconds)
+_FUZZ = settings(
+    max_examples=int(os.environ.get("MDEP_FUZZ_EXAMPLES", "80")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    derandomize=True,
+)
 
 
 @_FUZZ

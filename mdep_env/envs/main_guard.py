@@ -36,8 +36,30 @@ def _is_main_test(test: ast.expr) -> bool:
     return len(names) == 1 and len(consts) == 1
 
 
+def _guarded(stmts: list[ast.stmt], lineno: int) -> bool | None:
+    """Whether ``lineno`` lies under a main guard among ``stmts`` (None: in none of them)."""
+    for stmt in stmts:
+        end = getattr(stmt, "end_lineno", None) or stmt.lineno
+        if not stmt.lineno <= lineno <= end:
+            continue
+        if isinstance(stmt, ast.If) and _is_main_test(stmt.test) and any(
+            b.lineno <= lineno <= (b.end_lineno or b.lineno) for b in stmt.body
+        ):
+            return True
+        # a guard may sit inside a try, with, if or loop at the top level
+        inner: list[ast.stmt] = []
+        for name in ("body", "orelse", "finalbody"):
+            block = getattr(stmt, name, None)
+            if isinstance(block, list) and not isinstance(stmt, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                inner += block
+        for handler in getattr(stmt, "handlers", []):
+            inner += handler.body
+        return bool(_guarded(inner, lineno))
+    return None
+
+
 def _unguarded_line(path: str, lineno: int) -> bool | None:
-    """Whether line ``lineno`` of ``path`` lies in a top-level statement outside the main guard (None: unknown)."""
+    """Whether line ``lineno`` of ``path`` runs outside a main guard (None: unknown)."""
     try:
         p = Path(path)
         if p.stat().st_size > _MAX_SCRIPT_BYTES:
@@ -45,11 +67,8 @@ def _unguarded_line(path: str, lineno: int) -> bool | None:
         tree = ast.parse(p.read_bytes(), filename=path)
     except (OSError, SyntaxError, ValueError):
         return None
-    for stmt in tree.body:
-        end = getattr(stmt, "end_lineno", None) or stmt.lineno
-        if stmt.lineno <= lineno <= end:
-            return not (isinstance(stmt, ast.If) and _is_main_test(stmt.test))
-    return None
+    guarded = _guarded(tree.body, lineno)
+    return None if guarded is None else not guarded
 
 
 def check_main_guard(start_method: str, what: str = "MDEPVectorEnv") -> None:
