@@ -503,36 +503,26 @@ def _meta(env_id, eval_id, hp, agent, n_envs, seed, threads) -> dict[str, Any]:
     }
 
 
-def _positive(kind):
-    def parse(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a{'n integer' if kind is int else ' number'}") from None
-        if not v > 0 or v == float("inf"):
-            raise argparse.ArgumentTypeError(f"{text} must be > 0")
-        return v
-
-    return parse
-
-
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n\n")[0])
+    from mdep_env.cli_errors import ArgumentParser, bounded_float, bounded_int
+
+    ap = ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", required=True, help="rl-zoo3-style YAML, e.g. configs/ppo/default.yaml")
     ap.add_argument("--env", default=None, help="top-level key (env id) to use; default: the first MDEP id")
     ap.add_argument("--out", default=None, help="run folder (default: the resumed run's, else runs/<config>-<time>)")
-    ap.add_argument("--seed", type=int, default=None)
-    ap.add_argument("--n-timesteps", type=_positive(int), default=None, help="total env steps (also on resume)")
+    ap.add_argument("--seed", type=bounded_int(0, 2**32 - 1), default=None)
+    ap.add_argument("--n-timesteps", type=bounded_int(1, 10**12), default=None, help="total env steps (also on resume)")
     ap.add_argument("--resume", default=None, help="a model zip to continue from (RUN/model.zip or a checkpoint)")
     ap.add_argument("--force", action="store_true", help="overwrite a run folder that holds a run")
     ap.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in <run>/tb (needs tensorboard)")
     ap.add_argument("--verbose", type=int, choices=(0, 1, 2), default=1, help="0 CSV only, 1 SB3 table on stdout, 2 debug")
     ap.add_argument("--progress", choices=PROGRESS_MODES, default="auto", help="auto: a bar on a terminal, lines otherwise")
     ap.add_argument("--no-progress", action="store_true", help="same as --progress none")
-    ap.add_argument("--progress-every-steps", type=_positive(int), default=None, help="progress line every N env steps")
-    ap.add_argument("--progress-every-s", type=_positive(float), default=30.0, help="progress line every S seconds")
-    ap.add_argument("--checkpoint-minutes", type=_positive(float), default=None, help="wall time between checkpoints")
-    ap.add_argument("--max-minutes", type=_positive(float), default=None, help="stop cleanly after this wall time")
+    positive = bounded_float(0.0, 1e7, lo_open=True)
+    ap.add_argument("--progress-every-steps", type=bounded_int(1, 10**12), default=None, help="progress line every N steps")
+    ap.add_argument("--progress-every-s", type=positive, default=30.0, help="progress line every S seconds")
+    ap.add_argument("--checkpoint-minutes", type=positive, default=None, help="wall time between checkpoints, minutes")
+    ap.add_argument("--max-minutes", type=positive, default=None, help="stop cleanly after this wall time, minutes")
     ap.add_argument("--ship", default=None, help="after training, copy model + statistics + config to this folder")
     ap.add_argument(
         "--vec-env",
