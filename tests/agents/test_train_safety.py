@@ -199,9 +199,9 @@ def test_tensorboard_events_are_written(tiny, tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--n-timesteps", "-5"], "--n-timesteps: -5 must be > 0"),
-        (["--n-timesteps", "0"], "must be > 0"),
-        (["--checkpoint-minutes", "nan"], "must be > 0"),
+        (["--n-timesteps", "-5"], "--n-timesteps: -5 is out of range; allowed [1, "),
+        (["--n-timesteps", "0"], "--n-timesteps: 0 is out of range; allowed [1, "),
+        (["--checkpoint-minutes", "nan"], "--checkpoint-minutes: nan is out of range; allowed (0, "),
         (["--resume", "nope/model.zip"], "nope/model.zip: no such checkpoint file"),
     ],
 )
