@@ -277,9 +277,10 @@ class MDEPEnv(gym.Env):
             randomization if randomization is not None else s.extra.get("randomization"), s
         )
 
-        # physics
+        # physics (with delayed telemetry the simulator records every node: the ground sees those)
         self._th = _thermal(s)
-        self._base_sim = self._make_sim(s, self._th)
+        self._record = "spectrum" if opt["telemetry_delay"] else None
+        self._base_sim = self._make_sim(s, self._th, record=self._record)
         self._sim = self._base_sim
 
         # constants of the nominal scenario
@@ -323,6 +324,12 @@ class MDEPEnv(gym.Env):
             dm = min(0.5, 4.0 * s.laser.truncation_phi * s.sail_diameter_m / s.laser.array_diameter_m)
         self._defocus = dm
         self._clip = opt["clip_actions"]
+        # read once: step() runs ~10^6 times in a training run
+        self._delay = bool(opt["telemetry_delay"])
+        self._thermal_penalty = opt["thermal_penalty"]
+        self._energy_cost = opt["energy_cost"]
+        self._failure_penalty = opt["failure_penalty"]
+        self._ledger_mode = opt["info_ledger"]
         self.action_space = spaces.Box(-1.0, 1.0, (self._na,), np.float32)
 
         # observations
@@ -338,9 +345,9 @@ class MDEPEnv(gym.Env):
 
         # per-episode buffers (reused: reset clears them by resetting the counter)
         self._hist = np.zeros((self._n_steps + 1, _H_SPEC + self._nb))
-        self._g_hist = np.zeros(self._n_steps + 1)  # t + q/c: when each snapshot's light reaches the ground
+        self._tel = np.zeros(_H_SPEC + self._nb)  # the newest sail state heard at the ground (telemetry)
         self._k = 0
-        self._tj = 0
+        self._heard = 0  # solver nodes whose telemetry has reached the ground
         self._done = True
         self._last_action = np.zeros(self._na)
         self._controls: dict[str, float] = {}
@@ -352,10 +359,10 @@ class MDEPEnv(gym.Env):
 
     # ---------------------------------------------------------------- set-up helpers
     @staticmethod
-    def _make_sim(s: Scenario, th, sail: Mirror | None = None) -> Simulator:
+    def _make_sim(s: Scenario, th, sail: Mirror | None = None, record: str | None = None) -> Simulator:
         if sail is None and th is not None:
             sail = th.mirror
-        return Simulator(s, record=None, thermal=th.table if th is not None else None, sail=sail)
+        return Simulator(s, record=record, thermal=th.table if th is not None else None, sail=sail)
 
     def _episode_sim(
         self, rand: Mapping[str, tuple[str, float, float]], overrides: Mapping[str, Any]
@@ -423,7 +430,7 @@ class MDEPEnv(gym.Env):
         self._params = self._nominal_params(s, th)
         self._params["sail_reflectance_factor"] = f_sail
         self._params["ground_reflectance_factor"] = f_ground
-        return self._make_sim(s, th, sail)
+        return self._make_sim(s, th, sail, record=self._record)
 
     @staticmethod
     def _nominal_params(s: Scenario, th) -> dict[str, float]:
@@ -444,7 +451,7 @@ class MDEPEnv(gym.Env):
     # ---------------------------------------------------------------- action mapping
     def action_to_controls(self, action: np.ndarray) -> dict[str, float]:
         """Physical controls of a normalised action (no validation)."""
-        a = [float(x) for x in np.asarray(action, dtype=np.float64).reshape(self._na)]
+        a = np.asarray(action, dtype=np.float64).reshape(self._na).tolist()
         out: dict[str, float] = {}
         if self._idx_p >= 0:
             out["power_fraction"] = self._p_lo + 0.5 * (a[self._idx_p] + 1.0) * (self._p_hi - self._p_lo)
@@ -524,7 +531,7 @@ class MDEPEnv(gym.Env):
         sim = self._sim
         st = sim.reset()
         self._k = 0
-        self._tj = 0
+        self._heard = 0
         self._done = False
         self._n_clipped = 0
         self._beta = st.beta
@@ -539,7 +546,7 @@ class MDEPEnv(gym.Env):
         row[_H_P] = st.power_W
         row[_H_N] = st.components_alive
         row[_H_SPEC + self._nb - 1] = st.power_W  # the first light, at w_L in the resting sail's frame
-        self._g_hist[0] = st.t_s + st.q_m / C_M_S
+        self._tel[:] = row  # the launch state: all the ground knows until q0/c
         info = self._info(st, t_bg, t_bg, None, end=False)
         info["parameters"] = dict(self._params)
         return self._observation(), info
@@ -553,9 +560,8 @@ class MDEPEnv(gym.Env):
         sim.set_controls(ground_time_s=self._t_now, **ctl)
         k = self._k + 1
         last = k >= self._n_steps
-        t_next = self._t_f if last else k * self._dt
         t_prev = self._t_now
-        st = sim.advance_to(t_next)
+        st = sim.advance_to(self._t_f if last else k * self._dt)
         thermal = self._th is not None
         if thermal:
             t_k = st.temperature_K
@@ -573,13 +579,13 @@ class MDEPEnv(gym.Env):
             excess = t_pk * self._inv_t_lim - 1.0
             if excess > 0.0:
                 overheated = True
-                r_t = -self.options["thermal_penalty"] * excess
+                r_t = -self._thermal_penalty * excess
             failed = t_pk > self._t_fail
         r_e = 0.0
-        if self.options["energy_cost"] > 0.0:
+        if self._energy_cost > 0.0:
             e = sim.emitted_J(st.t_s) - sim.emitted_J(t_prev)
-            r_e = -self.options["energy_cost"] * e / (self._p0 * self._t_f)
-        r_f = -self.options["failure_penalty"] if failed else 0.0
+            r_e = -self._energy_cost * e / (self._p0 * self._t_f)
+        r_f = -self._failure_penalty if failed else 0.0
         reward = r_v + r_t + r_e + r_f
         # book-keeping
         self._k = k
@@ -588,19 +594,11 @@ class MDEPEnv(gym.Env):
         self._last_action[:] = a
         self._controls = {**self._controls, **ctl}
         row = self._hist[k]
-        row[_H_T], row[_H_Q], row[_H_B], row[_H_G] = st.t_s, st.q_m, st.beta, st.gamma
-        row[_H_TK], row[_H_TPK], row[_H_P], row[_H_N] = t_k, t_pk, st.power_W, st.components_alive
+        row[: _H_SPEC] = (st.t_s, st.q_m, st.beta, st.gamma, t_k, t_pk, st.power_W, st.components_alive)
         spec = sim.spectrum()
-        nb = self._nb
-        if spec["power_W"].size:
-            idx = np.minimum((spec["omega_sail_rad_s"] * (nb / self._w_l)).astype(np.intp), nb - 1)
-            np.maximum(idx, 0, out=idx)
-            row[_H_SPEC:] = np.bincount(idx, weights=spec["power_W"], minlength=nb)
-        else:
-            row[_H_SPEC:] = 0.0
-        self._g_hist[k] = st.t_s + st.q_m / C_M_S
-        terminated = bool(failed)
-        truncated = bool(last and not terminated)
+        row[_H_SPEC:] = self._bins(spec["power_W"], spec["omega_sail_rad_s"])
+        terminated = failed
+        truncated = last and not terminated
         self._done = terminated or truncated
         info = self._info(st, t_k, t_pk, (r_v, r_t, r_e, r_f), end=self._done)
         info["overheated"] = overheated
@@ -608,48 +606,73 @@ class MDEPEnv(gym.Env):
         return self._observation(), float(reward), terminated, truncated, info
 
     # ---------------------------------------------------------------- observation and info
+    def _bins(self, power_W: np.ndarray, omega_sail_rad_s: np.ndarray) -> np.ndarray:
+        """Beam power (W) in ``spectrum_bins`` equal sail-frame frequency bins over [0, w_L]."""
+        nb = self._nb
+        if not power_W.size:
+            return np.zeros(nb)
+        idx = (omega_sail_rad_s * (nb / self._w_l)).astype(np.intp)
+        np.clip(idx, 0, nb - 1, out=idx)
+        return np.bincount(idx, weights=power_W, minlength=nb)
+
     def _telemetry_row(self) -> np.ndarray:
-        """The sail as seen from the ground now: the snapshot row at sail time s with s + q(s)/c = now."""
-        now = self._t_now
-        g = self._g_hist
-        k = self._k
-        j = self._tj
-        while j < k and g[j + 1] <= now:
-            j += 1
-        self._tj = j
-        h = self._hist
-        if j >= k or now <= g[0]:
-            return h[0] if now <= g[0] else h[k]
-        w = (now - g[j]) / (g[j + 1] - g[j])
-        row = h[j] + w * (h[j + 1] - h[j])
-        row[_H_TPK] = h[j + 1, _H_TPK]
-        return row
+        """The newest sail state the ground has received by now, in the history-row layout.
+
+        That is the newest solver node (sail time s) with ``s + q(s)/c <= now``: nothing
+        later is interpolated in. Its peak temperature is the highest node temperature
+        among the nodes received since the previous decision (the node's own if none).
+        Before any node arrives: the launch state.
+        """
+        rows, spectra = self._sim.node_records()
+        r0 = self._heard
+        g = rows[r0:, 0] + rows[r0:, 2] * (1.0 / C_M_S)  # when each node's telemetry reaches the ground
+        n_new = int(np.searchsorted(g, self._t_now, side="right"))
+        tel = self._tel
+        if n_new == 0:
+            if r0 > 0:
+                tel[_H_TPK] = tel[_H_TK]  # nothing new heard: the newest known temperature
+            return tel
+        r = r0 + n_new - 1
+        self._heard = r + 1
+        t, _, q, beta, _, p_w, _, t_k, n_alive, n_comp = rows[r].tolist()
+        t_pk = float(np.max(rows[r0 : r + 1, 7])) if self._th is not None else math.nan
+        tel[: _H_SPEC] = (t, q, beta, 1.0 / math.sqrt(1.0 - beta * beta), t_k, t_pk, p_w, n_alive)
+        nc = int(n_comp)
+        tel[_H_SPEC:] = self._bins(spectra[r, :nc, 0], spectra[r, :nc, 1])
+        return tel
 
     def _observation(self) -> np.ndarray:
-        row = self._telemetry_row() if self.options["telemetry_delay"] else self._hist[self._k]
+        row = self._telemetry_row() if self._delay else self._hist[self._k]
+        t, q, beta, gamma, tk, tp, p_w, n_alive = row[: _H_SPEC].tolist()
+        inv_t = self._inv_t_lim
         o = self._obs
-        q = row[_H_Q]
-        o[0] = math.log(q / self._q0) * self._lq
-        o[1] = row[_H_B] / self._beta_ref
-        o[2] = (row[_H_G] - 1.0) / self._g_ref
-        o[3] = self._t_now / self._t_f
-        o[4] = q / C_M_S * self._lt_ref
-        tk = row[_H_TK]
-        o[5] = tk * self._inv_t_lim if tk == tk else 0.0
-        tp = row[_H_TPK]
-        o[6] = tp * self._inv_t_lim if tp == tp else 0.0
-        o[7] = row[_H_P] / self._p_max
-        o[8] = math.log1p(row[_H_N]) * _INV_LN16
+        o[: self._n_head] = (
+            math.log(q / self._q0) * self._lq,
+            beta / self._beta_ref,
+            (gamma - 1.0) / self._g_ref,
+            self._t_now / self._t_f,
+            q / C_M_S * self._lt_ref,
+            tk * inv_t if tk == tk else 0.0,
+            tp * inv_t if tp == tp else 0.0,
+            p_w / self._p_max,
+            math.log1p(n_alive) * _INV_LN16,
+        )
         nh, nb = self._n_head, self._nb
-        o[nh : nh + nb] = row[_H_SPEC:] / self._p_max
+        np.divide(row[_H_SPEC:], self._p_max, out=o[nh : nh + nb])
         o[nh + nb :] = self._last_action
-        np.clip(o, self._lo64, self._hi64, out=o)
+        # np.clip's Python wrapper costs more than the two ufuncs
+        np.minimum(np.maximum(o, self._lo64, out=o), self._hi64, out=o)
         return o.astype(np.float32)
 
     def _info(self, st, t_k: float, t_pk: float, terms, end: bool) -> dict[str, Any]:
         thermal = self._th is not None
-        sim = self._sim
-        t_peak = sim.peak_temperature_K if thermal else math.nan
+        if thermal:
+            t_peak = self._sim.peak_temperature_K
+            t_k_out = t_k if t_k == t_k else None
+            t_pk_out = t_pk if t_pk == t_pk else None
+            t_peak_out = t_peak if math.isfinite(t_peak) else t_k
+        else:
+            t_k_out = t_pk_out = t_peak_out = None
         info: dict[str, Any] = {
             "t_s": st.t_s,
             "q_m": st.q_m,
@@ -659,9 +682,9 @@ class MDEPEnv(gym.Env):
             "power_W": st.power_W,
             "absorbed_power_W": st.absorbed_power_W,
             "force_N": st.force_N,
-            "T_K": t_k if thermal and t_k == t_k else None,
-            "T_peak_step_K": t_pk if thermal and t_pk == t_pk else None,
-            "T_peak_K": t_peak if thermal and math.isfinite(t_peak) else (t_k if thermal else None),
+            "T_K": t_k_out,
+            "T_peak_step_K": t_pk_out,
+            "T_peak_K": t_peak_out,
             "T_limit_K": self._t_lim,
             "T_failure_K": self._t_fail,
             "components_alive": st.components_alive,
@@ -678,9 +701,9 @@ class MDEPEnv(gym.Env):
                 "energy": terms[2],
                 "failure": terms[3],
             }
-        mode = self.options["info_ledger"]
+        mode = self._ledger_mode
         if mode == "step" or (mode == "end" and (end or terms is None)):
-            info["ledger"] = _ledger_dict(sim.ledger())
+            info["ledger"] = _ledger_dict(self._sim.ledger())
         return info
 
     # ---------------------------------------------------------------- render, pickling

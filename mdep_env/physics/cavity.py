@@ -327,12 +327,8 @@ class Simulator:
     @property
     def controls(self) -> dict[str, float]:
         """Controls in force at the newest ground time set: power fraction, cut-off ratio, focus ratio."""
-        i = self._nctrl - 1
-        return {
-            "power_fraction": float(self._ctrl[1, i]),
-            "cutoff_ratio": float(self._ctrl[2, i] * self._cut_design),
-            "focus_ratio": float(self._ctrl[3, i]),
-        }
+        _, power, cutoff, focus = self._ctrl[:, self._nctrl - 1].tolist()
+        return {"power_fraction": power, "cutoff_ratio": cutoff * self._cut_design, "focus_ratio": focus}
 
     def set_controls(self, power_fraction: float | None = None, cutoff_ratio: float | None = None,
                      focus_ratio: float | None = None, ground_time_s: float | None = None) -> None:
@@ -461,19 +457,22 @@ class Simulator:
     @property
     def state(self) -> SailState:
         """The sail at the present node."""
-        y, st = self._y, self._st
-        beta = float(y[K.IB])
+        # one tolist() per array: reading numpy scalars one by one costs more than the rest
+        y = self._y.tolist()
+        st = self._st.tolist()
+        q, beta = y[K.IQ], y[K.IB]
+        stepped = st[K.S_NSTEP] > 0
         return SailState(
-            t_s=float(st[K.S_V] + y[K.IQ] / C_M_S),
-            v_s=float(st[K.S_V]),
-            q_m=float(y[K.IQ]),
+            t_s=st[K.S_V] + q / C_M_S,
+            v_s=st[K.S_V],
+            q_m=q,
             beta=beta,
             gamma=1.0 / math.sqrt(1.0 - beta * beta),
-            power_W=float(st[K.S_PSAIL]) if st[K.S_NSTEP] > 0 else self._first_power(),
-            absorbed_power_W=float(st[K.S_HEAT]),
-            force_N=float(st[K.S_FORCE]),
-            temperature_K=float(st[K.S_T_NODE]),
-            components_alive=int(st[K.S_NALIVE]) if st[K.S_NSTEP] > 0 else 1,
+            power_W=st[K.S_PSAIL] if stepped else self._first_power(),
+            absorbed_power_W=st[K.S_HEAT],
+            force_N=st[K.S_FORCE],
+            temperature_K=st[K.S_T_NODE],
+            components_alive=int(st[K.S_NALIVE]) if stepped else 1,
             components_created=max(int(st[K.S_NCREATED]), 1),
         )
 
@@ -538,6 +537,18 @@ class Simulator:
         """Components at the sail now (left limits): lab beam power W, sail-frame frequency rad/s."""
         n = int(self._st[K.S_NCOMP0])
         return {"power_W": self._smp[3, 0, :n].copy(), "omega_sail_rad_s": self._smp[4, 0, :n].copy()}
+
+    def node_records(self) -> tuple[np.ndarray, np.ndarray]:
+        """Views of the nodes recorded since reset (valid until the next advance or reset).
+
+        Returns ``(rows, spectra)``: ``rows[r]`` = [lab time t s, ground time v s, q m, beta,
+        force N, beam power at the sail W, absorbed power W, temperature K, live components,
+        components], ``spectra[r, i]`` = [beam power W, sail-frame frequency rad/s] of component
+        i (left limits at a discontinuity; only with ``record="spectrum"``, else empty).
+        """
+        n = int(self._st[K.S_NREC])
+        spectra = self._rec_c[:n] if RECORD_LEVELS[self.record] > 1 else self._rec_c[:0]
+        return self._rec[:n], spectra
 
     def result(self) -> SimulationResult:
         """Collect the recorded run into a :class:`SimulationResult`."""
