@@ -168,9 +168,12 @@ class MDEPEnv(gym.Env):
     ``beta_ref = min(1, 2 P0 t_F / (M c^2))`` (the nonrelativistic Delta v / c of a
     single reflection at full power, for the nominal mass). Entries are
     clipped to the Box bounds. With ``telemetry_delay=True`` entries 0-2 and
-    4-9.. describe the sail as seen from the ground now: the state at sail time
-    ``s`` with ``s + q(s)/c = t`` (linear interpolation between control-interval
-    snapshots; before the first telemetry arrives, the state at launch).
+    4-9.. describe the sail as seen from the ground now: the newest solver node
+    (sail time ``s``) whose light has reached the ground, ``s + q(s)/c <= t``
+    (the simulator stops just before each decision's ``s``, so it is a few ms old);
+    entry 6 is the highest node temperature heard since the previous decision.
+    Nothing later than ``s`` enters; before the first telemetry arrives, the state
+    at launch.
 
     ## Rewards
 
@@ -348,6 +351,9 @@ class MDEPEnv(gym.Env):
         self._tel = np.zeros(_H_SPEC + self._nb)  # the newest sail state heard at the ground (telemetry)
         self._k = 0
         self._heard = 0  # solver nodes whose telemetry has reached the ground
+        self._tel_next = 1  # the next decision whose telemetry sail time the simulator stops before
+        # beta' bound for the first stop: every photon reflected, the most recycled power
+        self._accel0 = 2.0 * self._p_max / (s.total_mass_kg * C_M_S**2)
         self._done = True
         self._last_action = np.zeros(self._na)
         self._controls: dict[str, float] = {}
@@ -532,6 +538,7 @@ class MDEPEnv(gym.Env):
         st = sim.reset()
         self._k = 0
         self._heard = 0
+        self._tel_next = 1
         self._done = False
         self._n_clipped = 0
         self._beta = st.beta
@@ -561,7 +568,10 @@ class MDEPEnv(gym.Env):
         k = self._k + 1
         last = k >= self._n_steps
         t_prev = self._t_now
-        st = sim.advance_to(self._t_f if last else k * self._dt)
+        t_next = self._t_f if last else k * self._dt
+        if self._delay:
+            self._stop_before_telemetry(t_next)
+        st = sim.advance_to(t_next)
         thermal = self._th is not None
         if thermal:
             t_k = st.temperature_K
@@ -614,6 +624,37 @@ class MDEPEnv(gym.Env):
         idx = (omega_sail_rad_s * (nb / self._w_l)).astype(np.intp)
         np.clip(idx, 0, nb - 1, out=idx)
         return np.bincount(idx, weights=power_W, minlength=nb)
+
+    def _stop_before_telemetry(self, t_end: float) -> None:
+        """Make the simulator stop just before each sail time whose light reaches the ground at a decision.
+
+        The ground decides at ``t_m = m dt``; it has heard the sail up to the sail time
+        ``s_m`` with ``s_m + q(s_m)/c = t_m``. The nodes are where the solver happens to
+        stop (up to a control interval apart on a smooth stretch), so without these stops
+        the newest node heard can be a whole interval old. ``s_m`` is estimated from the
+        present state with q extrapolated at constant beta (beta never falls, so this is
+        late by about beta' (s_m - t)^2 / 2) and moved earlier by twice that; a stop that
+        still lands after ``s_m`` is not heard at ``t_m`` (the ground then sees the node
+        before it). The stops only add solver nodes: the trajectory changes at the
+        solver's tolerance.
+        """
+        sim = self._sim
+        n = self._n_steps
+        m = self._tel_next
+        while m <= n:
+            st = sim.state
+            t_m = self._t_f if m == n else m * self._dt
+            s_m = (t_m - st.q_m / C_M_S + st.beta * st.t_s) / (1.0 + st.beta)
+            span = s_m - st.t_s
+            if span > 0.0:
+                accel = self._accel0 if st.t_s <= 0.0 else max(st.beta / st.t_s, 1e-300) * 4.0
+                s_m -= min(accel * span * span, 0.5 * span)
+            if s_m >= t_end:
+                break
+            if s_m > st.t_s:
+                sim.advance_to(s_m)
+            m += 1
+        self._tel_next = m
 
     def _telemetry_row(self) -> np.ndarray:
         """The newest sail state the ground has received by now, in the history-row layout.

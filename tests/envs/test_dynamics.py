@@ -145,14 +145,19 @@ def test_telemetry_delay_shows_the_sail_as_seen_from_the_ground():
     q = np.array([i["q_m"] for i in a["info"]])
     beta = np.array([i["beta"] for i in a["info"]])
     g = t + q / C_M_S  # when the light of each snapshot reaches the ground
-    np.testing.assert_array_equal([i["beta"] for i in b["info"]], beta)  # the physics is the same
+    # the physics is the same (the delayed env's extra solver stops change it at the tolerance)
+    np.testing.assert_allclose([i["beta"] for i in b["info"]], beta, rtol=1e-8)
     obs_b = np.array(b["obs"], dtype=np.float64)
     seen_beta = obs_b[:, 1] * late.beta_ref
     seen_q = np.exp(obs_b[:, 0] / late._lq) * late.scenario.launch.q0_m
+    # the ground sees the sail state whose light reaches it now (interpolated here between the
+    # 1 s snapshots), at most ~10 ms of sail time old and never newer
     expect_beta = np.interp(t, g, beta, left=0.0)
-    expect_q = np.interp(t, g, q, left=q[0])
-    np.testing.assert_allclose(seen_beta, expect_beta, rtol=2e-6, atol=1e-9)
-    np.testing.assert_allclose(seen_q, expect_q, rtol=2e-6)
+    stale_beta = np.interp(t - 0.01, g, beta, left=0.0)
+    assert np.all(seen_beta <= expect_beta * (1 + 2e-6) + 1e-12)
+    assert np.all(seen_beta >= stale_beta * (1 - 2e-6))
+    np.testing.assert_allclose(seen_beta, expect_beta, rtol=2e-3, atol=1e-9)
+    np.testing.assert_allclose(seen_q, np.interp(t, g, q, left=q[0]), rtol=2e-6)
     assert np.all(seen_beta[t <= g[0]] == 0.0)  # nothing heard from the sail before q0/c
     assert np.all(seen_beta[1:] < beta[1:])  # the ground sees the past
     # the ground clock and the last action are not delayed
