@@ -48,7 +48,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     print(f"  residual / emitted  {led.relative_residual: .3e}")
     print(f"solver              {result.n_steps} steps, {result.n_rejected} rejected, "
           f"{result.n_evaluations} evaluations")
-    print(f"wall time           {wall * 1e3:.1f} ms (includes JIT compilation on a first run)")
+    print(f"wall time           {wall * 1e3:.1f} ms (the solve; kernel load {summary['first_call_s'] * 1e3:.0f} ms)")
     return 0
 
 

@@ -47,6 +47,17 @@ from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
 
+_FIRST_CALL_S: list[float] = []
+"""Time the first Simulator of this process spent loading (or compiling) the kernel, s."""
+
+
+def first_call_s() -> float:
+    """The kernel's one-time load (JIT cache) or compile time in this process, s (0 before any Simulator).
+
+    Paid by the first :class:`Simulator` built, outside every ``wall_time_s``.
+    """
+    return _FIRST_CALL_S[0] if _FIRST_CALL_S else 0.0
+
 
 @dataclass(frozen=True)
 class SailState:
@@ -131,6 +142,8 @@ class SimulationResult:
     Arrays are per accepted solver node. ``spectrum_*`` are filled with
     ``record="spectrum"``: shape (nodes, components), lab-frame beam power (W)
     and sail-frame angular frequency (rad/s) of each component at each node.
+    ``wall_time_s`` is the integration alone; the process's one-time kernel load is
+    :func:`first_call_s` (in :meth:`summary` with the process's CPU time so far).
     """
 
     scenario: Scenario
@@ -181,6 +194,8 @@ class SimulationResult:
             "n_rejected": self.n_rejected,
             "n_evaluations": self.n_evaluations,
             "wall_time_s": self.wall_time_s,
+            "first_call_s": first_call_s(),
+            "process_cpu_s": time.process_time(),
         }
 
 
@@ -276,7 +291,13 @@ class Simulator:
         par[K.P_P0] = s.laser.power_W
         par[K.P_THERM] = 1.0 if thermal is not None else 0.0
         self._par = par
+        t0 = time.perf_counter()
         self.reset()
+        if not _FIRST_CALL_S:
+            # load the compiled kernel now (reset loaded a part), so that no wall_time_s includes it
+            self._kernel_advance(-math.inf, 0)  # returns at once: t_s = -inf is reached
+            self.ledger()
+            _FIRST_CALL_S.append(time.perf_counter() - t0)
 
     # ------------------------------------------------------------------ set-up
     def reset(self) -> SailState:
@@ -387,12 +408,7 @@ class Simulator:
         level = RECORD_LEVELS[self.record]
         t0 = time.perf_counter()
         while True:
-            status = K.advance(
-                t_s, self._par, self._y, self._st, self._k1, self._ctrl, self._nctrl,
-                self._sk[0], self._sk[1], self._sk[2], self._gk[0], self._gk[1], self._gk[2], self._th_p, self._th_c,
-                self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_cum,
-                self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
-            )
+            status = self._kernel_advance(t_s, level)
             if status == K.ST_DONE:
                 break
             if status == K.ST_GROW_PIECES:
@@ -413,6 +429,14 @@ class Simulator:
                 )
         self._wall += time.perf_counter() - t0
         return self.state
+
+    def _kernel_advance(self, t_s: float, level: int) -> int:
+        return K.advance(
+            t_s, self._par, self._y, self._st, self._k1, self._ctrl, self._nctrl,
+            self._sk[0], self._sk[1], self._sk[2], self._gk[0], self._gk[1], self._gk[2], self._th_p, self._th_c,
+            self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_cum,
+            self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
+        )
 
     def advance(self, dt_s: float) -> SailState:
         """Integrate ``dt_s`` (s) of sail time."""

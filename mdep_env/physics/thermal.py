@@ -41,12 +41,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Literal
 
 import numba
 import numpy as np
-from scipy.optimize import brentq
-from scipy.special import bernoulli, factorial
 
 from mdep_env.physics.constants import C_M_S, HBAR_J_S, K_B_J_K
 from mdep_env.physics.mirrors import BandMirror, Mirror, TabulatedMirror
@@ -108,8 +107,19 @@ _X_CUT: float = 80.0  # sloped pieces beyond this x carry < 1e-29 of the total: 
 _GL_PANEL: float = 0.5  # max panel width in x for the Gauss-Legendre pieces
 _GL_X = np.array([-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526])
 _GL_W = np.array([0.3478548451374638, 0.6521451548625461, 0.6521451548625461, 0.3478548451374638])
+
+
+def _bernoulli_over_factorial(n: int) -> np.ndarray:
+    """B_m / m! for m = 0..n, exact (rationals) then rounded: sum_k B_k / (k! (m + 1 - k)!) = 0 for m >= 1."""
+    a = [Fraction(1)]
+    for m in range(1, n + 1):
+        a.append(-sum(a[k] / math.factorial(m + 1 - k) for k in range(m)))
+    return np.array([float(x) for x in a])
+
+
 # x/(e^x - 1) = sum_m B_m x^m / m!  (B_1 = -1/2); terms to m = 40 reach 1e-20 at x = 2.
-_BERN = (bernoulli(40) / factorial(np.arange(41), exact=False)).astype(np.float64)
+# Computed here, not with scipy.special (importing it costs ~0.2 s at start-up).
+_BERN = _bernoulli_over_factorial(40)
 
 
 def omega_laser_rad_s(wavelength_m: float = 1064e-9) -> float:
@@ -509,6 +519,7 @@ class EmissionModel:
         numpy.ndarray
             Temperature, K (shape of ``p_abs_W``).
         """
+        from scipy.optimize import brentq  # here: scipy.optimize costs ~0.3 s to import
         p = np.asarray(p_abs_W, dtype=float)
         if np.any(~np.isfinite(p)) or np.any(p < 0):
             raise ValueError("p_abs_W is out of range; allowed finite values >= 0")
