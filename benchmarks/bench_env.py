@@ -3,8 +3,13 @@
     python benchmarks/bench_env.py                  # all sections
     python benchmarks/bench_env.py --steps 20000 --episodes 10000
     python benchmarks/bench_env.py --only single,async
+    python benchmarks/bench_env.py --only compare --baseline /work/wt/baseline   # against main, same run
 
 Prints:
+* compare (with ``--baseline TREE``): this tree against another in the same run, in
+  alternating rounds of whole episodes: random-action steps/s on MDEP-v0 (wall and CPU),
+  the step-cost percentiles and their ratios, and whether observations and rewards are
+  bit for bit the same for the same seeds and actions;
 * single process: env steps per second with uniform random actions on MDEP-v0
   (through ``gymnasium.make``, i.e. with its wrappers), wall and CPU time, and the
   share of the time spent inside the simulator (its compiled kernel, and all
@@ -307,6 +312,155 @@ def step_costs(env_id: str, episodes: int) -> None:
     )
 
 
+def _compare_worker(env_id: str) -> None:
+    """Serve episodes over stdin/stdout for :func:`compare` (runs with PYTHONPATH set to one tree)."""
+    import hashlib
+    import json
+    import sys
+
+    import gymnasium as gym
+
+    import mdep_env  # noqa: F401  (registers the ids)
+    from mdep_env.physics import kernel
+
+    env = gym.make(env_id)
+    dim = env.action_space.shape[0]
+    env.reset(seed=0)
+    env.step(np.zeros(dim, np.float32))  # the kernel's first call (cache load) outside the timings
+    # CPU time inside the compiled kernel: the Simulator looks kernel.advance up at each call
+    in_kernel = [0.0]
+    advance = kernel.advance
+
+    def timed_advance(*a):
+        c = time.process_time()
+        try:
+            return advance(*a)
+        finally:
+            in_kernel[0] += time.process_time() - c
+
+    kernel.advance = timed_advance
+    for line in sys.stdin:
+        cmd = json.loads(line)
+        costs, costs_cpu, obs_all, rew_all = [], [], [], []
+        wall = cpu = 0.0
+        in_kernel[0] = 0.0
+        for ep in range(cmd["episodes"]):
+            seed = cmd["seed"] + ep
+            acts = _actions(env.unwrapped.n_steps + 1, dim, seed=seed)
+            w0, c0 = time.perf_counter(), time.process_time()
+            obs, _ = env.reset(seed=seed)
+            obs_all.append(obs)
+            k = 0
+            while True:
+                t0, c0s = time.perf_counter(), time.process_time()
+                obs, rew, term, trunc, _ = env.step(acts[k])
+                costs.append(time.perf_counter() - t0)
+                costs_cpu.append(time.process_time() - c0s)
+                obs_all.append(obs)
+                rew_all.append(rew)
+                k += 1
+                if term or trunc:
+                    break
+            wall += time.perf_counter() - w0
+            cpu += time.process_time() - c0
+        o = np.array(obs_all, np.float32)
+        r = np.array(rew_all, np.float64)
+        reply = {
+            "wall": wall,
+            "cpu": cpu,
+            "kernel": in_kernel[0],
+            "costs_cpu": costs_cpu,
+            "costs": costs,
+            "digest": hashlib.sha256(o.tobytes() + r.tobytes()).hexdigest(),
+        }
+        if cmd.get("dump"):
+            reply["obs"] = o.tolist()
+            reply["rew"] = r.tolist()
+        print(json.dumps(reply), flush=True)
+
+
+def compare(env_id: str, baseline: str, rounds: int, episodes: int) -> None:
+    """This tree against another (e.g. the current main) in the same run: steps/s, the step-cost tail, identity.
+
+    One worker process per tree (``PYTHONPATH`` set to it, the same interpreter); each round
+    both play the same ``episodes`` whole episodes (same seeds and random actions; the
+    order of the two alternates between rounds). Printed: random-action steps/s of each
+    (median over rounds of steps / wall, and CPU), the median and quartiles of the per-round
+    ratio, the step-cost percentiles over all rounds with their ratios, and whether the
+    observations and rewards are bit for bit the same (else the largest difference).
+    """
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    trees = {"baseline": str(Path(baseline).resolve()), "this": str(Path(__file__).resolve().parents[1])}
+    procs = {}
+    for name, tree in trees.items():
+        procs[name] = subprocess.Popen(
+            [sys.executable, str(Path(__file__).resolve()), "--compare-worker", "--env", env_id],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": tree},
+        )
+
+    def ask(name: str, cmd: dict) -> dict:
+        p = procs[name]
+        p.stdin.write(json.dumps(cmd) + "\n")
+        p.stdin.flush()
+        return json.loads(p.stdout.readline())
+
+    rate = {n: [] for n in trees}
+    rate_cpu = {n: [] for n in trees}
+    costs = {n: [] for n in trees}
+    costs_cpu = {n: [] for n in trees}
+    outside = {n: [] for n in trees}  # per-step time outside the kernel loop (env layer, facade, wrappers)
+    ratios, ratios_cpu, same = [], [], True
+    for r in range(rounds):
+        cmd = {"episodes": episodes, "seed": 1000 * r}
+        order = list(trees) if r % 2 == 0 else list(trees)[::-1]
+        out = {n: ask(n, cmd) for n in order}
+        for n, o in out.items():
+            steps = len(o["costs"])
+            rate[n].append(steps / o["wall"])
+            rate_cpu[n].append(steps / o["cpu"])
+            costs[n].extend(o["costs"])
+            costs_cpu[n].extend(o["costs_cpu"])
+            outside[n].append((o["cpu"] - o["kernel"]) / steps)
+        ratios.append(rate["this"][-1] / rate["baseline"][-1])
+        ratios_cpu.append(rate_cpu["this"][-1] / rate_cpu["baseline"][-1])
+        if out["this"]["digest"] != out["baseline"]["digest"]:
+            same = False
+            d = {n: ask(n, {**cmd, "dump": True}) for n in trees}
+            a, b = np.array(d["this"]["obs"]), np.array(d["baseline"]["obs"])
+            diff = np.abs(a - b).max() if a.shape == b.shape else float("inf")
+            rd = np.abs(np.array(d["this"]["rew"]) - np.array(d["baseline"]["rew"])).max() if a.shape == b.shape else 0
+            print(f"  round {r}: observations differ, max |obs diff| {diff:.3g}, max |reward diff| {rd:.3g}")
+    for p in procs.values():
+        p.stdin.close()
+        p.wait(timeout=30)
+    n_steps = len(costs["this"]) // rounds
+    print(f"{env_id}, this tree against {trees['baseline']}: {rounds} alternating rounds of {episodes} episodes "
+          f"({n_steps} steps each)")
+    for n in trees:
+        print(f"  {n:9s} {np.median(rate[n]):7.0f} steps/s wall, {np.median(rate_cpu[n]):7.0f} steps/s CPU (medians)")
+    print(f"  speed-up this / baseline: {np.median(ratios):.2f}x wall (quartiles {np.quantile(ratios, 0.25):.2f}-"
+          f"{np.quantile(ratios, 0.75):.2f}), {np.median(ratios_cpu):.2f}x CPU (quartiles "
+          f"{np.quantile(ratios_cpu, 0.25):.2f}-{np.quantile(ratios_cpu, 0.75):.2f})")
+    for n in trees:
+        print(f"  {n:9s} CPU per step outside the compiled kernel (env layer, Simulator facade, wrappers, "
+              f"resets): {np.median(outside[n]) * 1e6:5.1f} us (median over rounds)")
+    for label, data in (("wall", costs), ("CPU", costs_cpu)):
+        pct = {n: np.percentile(np.array(data[n]) * 1e6, [50, 90, 99, 100]) for n in trees}
+        for n in trees:
+            m, p90, p99, mx = pct[n]
+            print(f"  {n:9s} step cost ({label}): median {m:6.0f} us, 90 % {p90:6.0f} us, 99 % {p99:6.0f} us, "
+                  f"max {mx:6.0f} us")
+        b, t = pct["baseline"], pct["this"]
+        print(f"  step cost ({label}) baseline / this: median {b[0] / t[0]:.2f}x, 99 % {b[2] / t[2]:.2f}x, "
+              f"max {b[3] / t[3]:.2f}x")
+    print(f"  observations and rewards for the same seeds and actions: "
+          f"{'bit for bit identical' if same else 'DIFFERENT (see above)'}")
+
+
 def _ceiling_worker(env_id: str, n: int, seed: int, barrier, out) -> None:
     import gymnasium as gym
 
@@ -421,18 +575,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--only",
         default="single,tail,mdep,ceiling,async,memory",
-        help="comma list of: single, tail, mdep, ceiling, sync, async, async_noinfo, memory",
+        help="comma list of: compare (needs --baseline), single, tail, mdep, ceiling, sync, async, async_noinfo, memory",
     )
     p.add_argument("--ledger-every-step", action="store_true", help="also time info_ledger='step'")
+    p.add_argument("--baseline", help="a tree to compare with in the 'compare' section (e.g. a main checkout)")
+    p.add_argument("--compare-rounds", type=int, default=20)
+    p.add_argument("--compare-episodes", type=int, default=2)
+    p.add_argument("--compare-worker", action="store_true", help=argparse.SUPPRESS)
     p.add_argument(
         "--fixed-focus", action="store_true", help="also time MDEP-v0 with the focus fixed at optimum"
     )
     args = p.parse_args(argv)
+    if args.compare_worker:
+        _compare_worker(args.env)
+        return 0
     import mdep_env.envs.registration  # noqa: F401  (registers the ids if mdep_env does not)
 
     print(f"CPUs: {os.cpu_count()}, load average at start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     parts = set(args.only.split(","))
     sps = sps_cpu = None
+    if "compare" in parts:
+        if not args.baseline:
+            p.error("the compare section needs --baseline TREE")
+        compare(args.env, args.baseline, args.compare_rounds, args.compare_episodes)
     if "single" in parts:
         sps, sps_cpu = single(args.env, args.steps, {})
         if args.fixed_focus:

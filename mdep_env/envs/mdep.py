@@ -622,7 +622,7 @@ class MDEPEnv(gym.Env):
         if not power_W.size:
             return np.zeros(nb)
         idx = (omega_sail_rad_s * (nb / self._w_l)).astype(np.intp)
-        np.clip(idx, 0, nb - 1, out=idx)
+        np.maximum(np.minimum(idx, nb - 1, out=idx), 0, out=idx)  # (np.clip's wrapper costs more)
         return np.bincount(idx, weights=power_W, minlength=nb)
 
     def _stop_before_telemetry(self, t_end: float) -> None:
