@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
                 tree = trees["baseline" if v == "baseline" else "this"]
                 rates[v].append(run(tree, args.config, args.steps, extra[v], Path(tmp) / f"{v}-{r}"))
             print(f"  round {r}: " + ", ".join(f"{v} {rates[v][-1]:.0f}" for v in variants) + " steps/s")
-    for v in variants:
+    for v in variants if args.rounds > 0 else []:
         x = rates[v]
         line = f"{v:11s} {statistics.median(x):7.0f} steps/s (median of {len(x)}; range {min(x):.0f}-{max(x):.0f})"
         if "baseline" in rates and v != "baseline":
