@@ -47,6 +47,17 @@ from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
 
+_FIRST_CALL_S: list[float] = []
+"""Time the first Simulator of this process spent loading (or compiling) the kernel, s."""
+
+
+def first_call_s() -> float:
+    """The kernel's one-time load (JIT cache) or compile time in this process, s (0 before any Simulator).
+
+    Paid by the first :class:`Simulator` built, outside every ``wall_time_s``.
+    """
+    return _FIRST_CALL_S[0] if _FIRST_CALL_S else 0.0
+
 
 @dataclass(frozen=True)
 class SailState:
@@ -131,6 +142,8 @@ class SimulationResult:
     Arrays are per accepted solver node. ``spectrum_*`` are filled with
     ``record="spectrum"``: shape (nodes, components), lab-frame beam power (W)
     and sail-frame angular frequency (rad/s) of each component at each node.
+    ``wall_time_s`` is the integration alone; the process's one-time kernel load is
+    :func:`first_call_s` (in :meth:`summary` with the process's CPU time so far).
     """
 
     scenario: Scenario
@@ -181,6 +194,8 @@ class SimulationResult:
             "n_rejected": self.n_rejected,
             "n_evaluations": self.n_evaluations,
             "wall_time_s": self.wall_time_s,
+            "first_call_s": first_call_s(),
+            "process_cpu_s": time.process_time(),
         }
 
 
@@ -276,7 +291,13 @@ class Simulator:
         par[K.P_P0] = s.laser.power_W
         par[K.P_THERM] = 1.0 if thermal is not None else 0.0
         self._par = par
+        t0 = time.perf_counter()
         self.reset()
+        if not _FIRST_CALL_S:
+            # load the compiled kernel now (reset loaded a part), so that no wall_time_s includes it
+            self._kernel_advance(-math.inf, 0)  # returns at once: t_s = -inf is reached
+            self.ledger()
+            _FIRST_CALL_S.append(time.perf_counter() - t0)
 
     # ------------------------------------------------------------------ set-up
     def reset(self) -> SailState:
@@ -327,12 +348,8 @@ class Simulator:
     @property
     def controls(self) -> dict[str, float]:
         """Controls in force at the newest ground time set: power fraction, cut-off ratio, focus ratio."""
-        i = self._nctrl - 1
-        return {
-            "power_fraction": float(self._ctrl[1, i]),
-            "cutoff_ratio": float(self._ctrl[2, i] * self._cut_design),
-            "focus_ratio": float(self._ctrl[3, i]),
-        }
+        _, power, cutoff, focus = self._ctrl[:, self._nctrl - 1].tolist()
+        return {"power_fraction": power, "cutoff_ratio": cutoff * self._cut_design, "focus_ratio": focus}
 
     def set_controls(self, power_fraction: float | None = None, cutoff_ratio: float | None = None,
                      focus_ratio: float | None = None, ground_time_s: float | None = None) -> None:
@@ -391,12 +408,7 @@ class Simulator:
         level = RECORD_LEVELS[self.record]
         t0 = time.perf_counter()
         while True:
-            status = K.advance(
-                t_s, self._par, self._y, self._st, self._k1, self._ctrl, self._nctrl,
-                self._sk[0], self._sk[1], self._sk[2], self._gk[0], self._gk[1], self._gk[2], self._th_p, self._th_c,
-                self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_cum,
-                self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
-            )
+            status = self._kernel_advance(t_s, level)
             if status == K.ST_DONE:
                 break
             if status == K.ST_GROW_PIECES:
@@ -417,6 +429,14 @@ class Simulator:
                 )
         self._wall += time.perf_counter() - t0
         return self.state
+
+    def _kernel_advance(self, t_s: float, level: int) -> int:
+        return K.advance(
+            t_s, self._par, self._y, self._st, self._k1, self._ctrl, self._nctrl,
+            self._sk[0], self._sk[1], self._sk[2], self._gk[0], self._gk[1], self._gk[2], self._th_p, self._th_c,
+            self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_cum,
+            self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
+        )
 
     def advance(self, dt_s: float) -> SailState:
         """Integrate ``dt_s`` (s) of sail time."""
@@ -461,19 +481,22 @@ class Simulator:
     @property
     def state(self) -> SailState:
         """The sail at the present node."""
-        y, st = self._y, self._st
-        beta = float(y[K.IB])
+        # one tolist() per array: reading numpy scalars one by one costs more than the rest
+        y = self._y.tolist()
+        st = self._st.tolist()
+        q, beta = y[K.IQ], y[K.IB]
+        stepped = st[K.S_NSTEP] > 0
         return SailState(
-            t_s=float(st[K.S_V] + y[K.IQ] / C_M_S),
-            v_s=float(st[K.S_V]),
-            q_m=float(y[K.IQ]),
+            t_s=st[K.S_V] + q / C_M_S,
+            v_s=st[K.S_V],
+            q_m=q,
             beta=beta,
             gamma=1.0 / math.sqrt(1.0 - beta * beta),
-            power_W=float(st[K.S_PSAIL]) if st[K.S_NSTEP] > 0 else self._first_power(),
-            absorbed_power_W=float(st[K.S_HEAT]),
-            force_N=float(st[K.S_FORCE]),
-            temperature_K=float(st[K.S_T_NODE]),
-            components_alive=int(st[K.S_NALIVE]) if st[K.S_NSTEP] > 0 else 1,
+            power_W=st[K.S_PSAIL] if stepped else self._first_power(),
+            absorbed_power_W=st[K.S_HEAT],
+            force_N=st[K.S_FORCE],
+            temperature_K=st[K.S_T_NODE],
+            components_alive=int(st[K.S_NALIVE]) if stepped else 1,
             components_created=max(int(st[K.S_NCREATED]), 1),
         )
 
@@ -538,6 +561,18 @@ class Simulator:
         """Components at the sail now (left limits): lab beam power W, sail-frame frequency rad/s."""
         n = int(self._st[K.S_NCOMP0])
         return {"power_W": self._smp[3, 0, :n].copy(), "omega_sail_rad_s": self._smp[4, 0, :n].copy()}
+
+    def node_records(self) -> tuple[np.ndarray, np.ndarray]:
+        """Views of the nodes recorded since reset (valid until the next advance or reset).
+
+        Returns ``(rows, spectra)``: ``rows[r]`` = [lab time t s, ground time v s, q m, beta,
+        force N, beam power at the sail W, absorbed power W, temperature K, live components,
+        components], ``spectra[r, i]`` = [beam power W, sail-frame frequency rad/s] of component
+        i (left limits at a discontinuity; only with ``record="spectrum"``, else empty).
+        """
+        n = int(self._st[K.S_NREC])
+        spectra = self._rec_c[:n] if RECORD_LEVELS[self.record] > 1 else self._rec_c[:0]
+        return self._rec[:n], spectra
 
     def result(self) -> SimulationResult:
         """Collect the recorded run into a :class:`SimulationResult`."""
