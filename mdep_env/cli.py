@@ -9,10 +9,11 @@ import time
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from mdep_env.physics.cavity import Simulator
     from mdep_env.scenario import load_scenario, parse_set
 
-    scenario = load_scenario(args.scenario, parse_set(args.set or []))
+    scenario = load_scenario(args.scenario, parse_set(args.set or []))  # a bad input fails before numba loads
+    from mdep_env.physics.cavity import Simulator
+
     thermal = None
     if "thermal" in scenario.extra or args.thermal:
         from mdep_env.physics.sail_thermal import thermal_for_scenario

@@ -556,10 +556,15 @@ def _where_in_file(path: Path, message: str, overrides: Mapping[str, Any]) -> st
     head = message[:300]
     dotted, quoted = _DOTTED.search(head), _QUOTED.search(head)
     for key in (dotted.group(0) if dotted else None, quoted.group(1) if quoted else None):
+        if key is None:
+            continue
         if key in overrides:
             return f"{path} (override {key})"
         if key in lines:
             return f"{path}:{lines[key]}"
+        nested = [k for k in lines if k.endswith(f".{key}")]  # "unknown env option(s) ['speed']"
+        if len(nested) == 1:
+            return f"{path}:{lines[nested[0]]}"
     return str(path)
 
 

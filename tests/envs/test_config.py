@@ -67,3 +67,18 @@ def test_env_sections_in_yaml_are_validated(tmp_path):
         MDEPEnv(str(p))
     s = load_env_scenario("mdep_default", {"randomization.q0": 0.2, "laser.power_W": 4e10})
     assert s.extra["randomization"] == {"q0": 0.2} and s.laser.power_W == 4e10
+
+
+def test_env_sections_are_validated_when_the_scenario_loads(tmp_path):
+    """Without building the env: `mdep simulate` of a file with a bad env section fails too, naming the line."""
+    from mdep_env.scenario import load_scenario
+
+    p = tmp_path / "bad.yaml"
+    p.write_text("name: bad\nenv:\n  spectrum_bins: 4\n  speed: 3\n")
+    with pytest.raises(ScenarioError, match=r"bad\.yaml:4: unknown env option\(s\) \['speed'\]"):
+        load_scenario(str(p))
+    p.write_text("name: bad\nrandomization:\n  q0: 1.5\n")
+    with pytest.raises(ScenarioError, match=r"bad\.yaml:3: randomization\.q0 = 1\.5 is out of range"):
+        load_scenario(str(p))
+    s = load_scenario("seed", {"env.info_ledger": "step", "randomization.payload_ratio": [0.0, 2.0]})
+    assert s.extra == {"env": {"info_ledger": "step"}, "randomization": {"payload_ratio": [0.0, 2.0]}}
