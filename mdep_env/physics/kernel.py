@@ -83,7 +83,13 @@ S_NALIVE = 17  # live components at the node
 S_FORCE = 18  # force at the node, N
 S_NCOMP0 = 19  # components at the sail at the step start (right limit)
 S_TPEAK_STEP = 20  # peak temperature since the last reset_peak, K
-NS = 21
+S_REJ_Q = 21  # rejections decided by the Runge-Kutta estimate of q
+S_REJ_B = 22  # ... of beta (or beta >= 1)
+S_REJ_E = 23  # ... of the ground-energy quadrature
+S_REJ_H = 24  # rejections by the history-interpolant check
+S_ERRPREV = 25  # error norm of the previous accepted step
+S_REJFLAG = 26  # 1 if the step now being taken followed a rejection
+NS = 27
 
 ST_DONE = 0
 ST_GROW_PIECES = 1
@@ -91,6 +97,18 @@ ST_GROW_COMPS = 2
 ST_GROW_FRONTS = 3
 ST_GROW_REC = 4
 ST_FAIL = 5
+
+# Step-size control (see docs/solver.md for the measurements behind these choices). The light read
+# from the history is a cubic per piece, continuous but with small slope jumps at piece ends and at
+# untracked images of past force jumps: the error estimates then grow faster than h^5 and erratically,
+# so the controller grows cautiously (PI control, growth <= 2, none right after a rejection) and
+# shrinks after a rejection as if the error were ~h^2.
+SAFETY = 0.9
+GROW_MAX = 2.0
+SHRINK_MIN = 0.2
+PI_BETA = 0.08  # Gustafsson / Hairer PI controller: h *= SAFETY err^-(0.2 - 0.75 beta) err_prev^beta
+REJ_EXP = 0.5
+SNAP_MIN = 0.3  # end a step on a history piece boundary if that keeps >= 30 % of the proposed step
 
 EPS_SIDE = 1e-11  # one-sided limits: a relative frequency offset beyond the dense-output error
 
@@ -430,6 +448,14 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         stop_g = 0.0
         if npc > 0:
             h = min(h, pc_g[npc - 1, 3] - v)
+            if par[P_DELAY] < 0.5:
+                # the history is a cubic per piece, only continuous across piece boundaries: a step
+                # that ends on one sees a smooth integrand instead of a kink at a random place
+                jb = find_piece(v + h, -1, pc_g, npc, hint[0])
+                if jb >= 0:
+                    gb = pc_g[jb, 0]
+                    if v + SNAP_MIN * h < gb < v + h:
+                        h = gb - v
         head = int(st[S_FRHEAD])
         if head < int(st[S_NFR]) and fr_g[head] - v <= h:
             h = fr_g[head] - v
@@ -532,21 +558,27 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             st[S_NEVAL] += 6
             if ynew[IB] >= 1.0 or not math.isfinite(ynew[IB]):
                 err = 1e10
+                cause = S_REJ_B
             else:
                 eq = h * (E1 * k1[IQ] + E3 * k3[IQ] + E4 * k4[IQ] + E5 * k5[IQ] + E6 * k6[IQ] + E7 * k7[IQ])
                 eb = h * (E1 * k1[IB] + E3 * k3[IB] + E4 * k4[IB] + E5 * k5[IB] + E6 * k6[IB] + E7 * k7[IB])
                 sq = rtol * max(abs(y[IQ]), abs(ynew[IQ]))
                 sb = rtol * max(abs(y[IB]), abs(ynew[IB])) + 1e-300
                 err = max(abs(eq) / sq, abs(eb) / sb)
+                cause = S_REJ_Q if abs(eq) / sq >= abs(eb) / sb else S_REJ_B
                 # the light the ground processes is read from the stored pieces, which can be
                 # much shorter than this step: control the quadrature of those energies too
                 se = rtol * max(ynew[I_ARR], 1e-300)
                 for ii in (I_GLOST, I_GDEP):
                     ee = h * (E1 * k1[ii] + E3 * k3[ii] + E4 * k4[ii] + E5 * k5[ii] + E6 * k6[ii] + E7 * k7[ii])
-                    err = max(err, abs(ee) / se)
+                    if abs(ee) / se > err:
+                        err = abs(ee) / se
+                        cause = S_REJ_E
             if err > 1.0:
                 st[S_NREJ] += 1
-                h = h * max(0.2, 0.9 * err ** -0.2)
+                st[cause] += 1
+                st[S_REJFLAG] = 1.0
+                h = h * max(SHRINK_MIN, SAFETY * err ** -REJ_EXP)
                 stop = 0
                 edge_j = -1
                 if final:
@@ -641,7 +673,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 err_h = abs(xm - xc) / smax * h * abs(k1[IB]) / (rtol * ynew[IB])
             if err_h > 1.0 and h > 1e-9 * max(1.0, abs(v)):
                 st[S_NREJ] += 1
-                st[S_H] = h * max(0.2, 0.9 * err_h ** -0.2)
+                st[S_REJ_H] += 1
+                st[S_REJFLAG] = 1.0
+                st[S_H] = h * max(SHRINK_MIN, SAFETY * err_h ** -REJ_EXP)
                 continue
         else:
             for s in (1, 2):
@@ -726,10 +760,14 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             if top > st[S_NCREATED]:
                 st[S_NCREATED] = top
         err = max(err, err_h)
+        gmax = 1.0 if st[S_REJFLAG] > 0.5 else GROW_MAX
+        st[S_REJFLAG] = 0.0
         if h > 0.0 and err > 0.0:
-            fac = min(5.0, max(0.2, 0.9 * err ** -0.2))
+            fac = SAFETY * err ** (-0.2 + 0.75 * PI_BETA) * max(st[S_ERRPREV], 1e-4) ** PI_BETA
+            st[S_ERRPREV] = err
+            fac = min(gmax, max(SHRINK_MIN, fac))
         else:
-            fac = 5.0
+            fac = gmax
         if stop == 0 and not final:
             st[S_H] = h * fac
         else:
