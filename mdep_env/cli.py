@@ -14,16 +14,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     try:
         scenario = load_scenario(args.scenario, parse_set(args.set or []))
+        thermal = None
+        if "thermal" in scenario.extra or args.thermal:
+            from mdep_env.physics.sail_thermal import thermal_for_scenario
+
+            thermal = thermal_for_scenario(scenario)
+        sim = Simulator(scenario, record="nodes", thermal=thermal.table if thermal else None,
+                        sail=thermal.mirror if thermal else None)
     except ScenarioError as exc:
         print(f"mdep simulate: {exc}", file=sys.stderr)
         return 2
-    thermal = None
-    if "thermal" in scenario.extra or args.thermal:
-        from mdep_env.physics.sail_thermal import thermal_for_scenario
-
-        thermal = thermal_for_scenario(scenario)
-    sim = Simulator(scenario, record="nodes", thermal=thermal.table if thermal else None,
-                    sail=thermal.mirror if thermal else None)
     t0 = time.perf_counter()
     result = sim.run()
     wall = time.perf_counter() - t0

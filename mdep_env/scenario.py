@@ -105,6 +105,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "rtol": _num("", 1e-14, 1e-2, doc="relative local error tolerance"),
         "power_tol": _num("", 0.0, 1e-2, doc="components below power_tol * P0 are dropped (booked)"),
         "max_step_s": _num("s", 0.0, 1e9, lo_open=True, doc="largest step in ground time"),
+        "max_work": _num("", 1.0, 1e15, doc="refuse a run whose estimated work (steps x live components) exceeds this"),
+        "max_memory_MB": _num("MB", 1.0, 1e7, doc="refuse a run whose estimated solver memory exceeds this"),
     },
 }
 
@@ -128,7 +130,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "ground_mirror": {"mirror": "highpass", "cutoff_ratio": 0.5, "fill_factor": 0.9, "reflectance": 1.0},
     "launch": {"q0_m": 3.5e7, "t_final_s": 500.0, "power_fraction": 1.0, "focus_ratio": 1.0},
     "model": {"convention": "einstein", "delay": "exact", "diffraction": "gaussian", "recursion_doppler": True},
-    "solver": {"rtol": 1e-9, "power_tol": 1e-12, "max_step_s": 1e9},
+    "solver": {"rtol": 1e-10, "power_tol": 1e-12, "max_step_s": 1e9, "max_work": 2e7, "max_memory_MB": 1000.0},
 }
 
 

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from mdep_env.physics import kernel as K
+from mdep_env.physics.budget import check_budget
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
@@ -237,6 +238,12 @@ class Simulator:
         Override the sail response (sail frame) built from the scenario.
     ground : (Mirror, fill_factor, design_cutoff_ratio), optional
         Override the ground mirror built from the scenario.
+
+    Raises
+    ------
+    ScenarioError
+        If the estimated work or memory of the launch exceeds ``solver.max_work`` or
+        ``solver.max_memory_MB`` (see :mod:`mdep_env.physics.budget`).
     """
 
     def __init__(self, scenario: Scenario | str | Mapping = "seed", record: str | None = "nodes",
@@ -247,6 +254,8 @@ class Simulator:
             raise ValueError(f"record = {record!r} is not allowed; allowed one of 'nodes', 'spectrum', None")
         self.record = record
         s = self.scenario
+        #: the a-priori cost of the launch; past solver.max_work / max_memory_MB this raises ScenarioError
+        self.work_estimate = check_budget(s, record)
         self._sail = sail if sail is not None else sail_mirror(s)
         g, b, design = ground if ground is not None else ground_mirror(s)
         self._ground, self._b, self._cut_design = g, b, design

@@ -108,7 +108,7 @@ GROW_MAX = 2.0
 SHRINK_MIN = 0.2
 PI_BETA = 0.08  # Gustafsson / Hairer PI controller: h *= SAFETY err^-(0.2 - 0.75 beta) err_prev^beta
 REJ_EXP = 0.5
-SNAP_MIN = 0.3  # end a step on a history piece boundary if that keeps >= 30 % of the proposed step
+SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % of it (smaller: the grid never coarsens)
 
 EPS_SIDE = 1e-11  # one-sided limits: a relative frequency offset beyond the dense-output error
 
