@@ -121,6 +121,8 @@ A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 
 B1, B3, B4, B5, B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
 E1, E3, E4, E5, E6, E7 = -71 / 57600, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40
 C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
+D1, D3, D4 = -12715105075 / 11282082432, 87487479700 / 32700410799, -10690763975 / 1880347072
+D5, D6, D7 = 701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29380423
 
 # Lobatto 4-point nodes on [0, 1]
 L1 = 0.5 - 0.5 / math.sqrt(5.0)
@@ -327,16 +329,20 @@ def in_band(w, p):
 
 
 @numba.njit(cache=True)
-def hermite(y0, y1, f0, f1, h, th, out, n):
-    """Cubic Hermite interpolation of the first ``n`` state entries at fraction ``th`` of the step."""
-    t2 = th * th
-    t3 = t2 * th
-    h00 = 2 * t3 - 3 * t2 + 1
-    h10 = t3 - 2 * t2 + th
-    h01 = -2 * t3 + 3 * t2
-    h11 = t3 - t2
+def dense(y0, y1, k1, k3, k4, k5, k6, k7, h, th, out, n):
+    """Dormand-Prince 4th-order continuous extension of the first ``n`` state entries at fraction ``th``.
+
+    Hairer, Norsett, Wanner, Solving ODEs I, section II.6 (``contd5``). A cubic Hermite through the
+    step's ends is one order lower: its error, not the Runge-Kutta one, then sets the history samples
+    and the band-edge crossings.
+    """
+    th1 = 1.0 - th
     for i in range(n):
-        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
+        r2 = y1[i] - y0[i]
+        r3 = h * k1[i] - r2
+        r4 = r2 - h * k7[i] - r3
+        r5 = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
+        out[i] = y0[i] + th * (r2 + th1 * (r3 + th * (r4 + th1 * r5)))
 
 
 @numba.njit(cache=True)
@@ -611,7 +617,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                         mid = 0.5 * (lo + hi)
                         if mid <= lo or mid >= hi:
                             break
-                        hermite(y, ynew, k1, k7, h, mid, kd, 2)
+                        dense(y, ynew, k1, k3, k4, k5, k6, k7, h, mid, kd, 2)
                         gmid = v + mid * h
                         if cross == 0:
                             wl = par[P_WL]
@@ -640,9 +646,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         v_end = stop_g if (stop > 0) else v + h
         err_h = 0.0
         if h > 0.0:
-            # interior Lobatto samples from the Hermite dense output
+            # interior Lobatto samples from the dense output
             for s, th_ in ((1, L1), (2, L2)):
-                hermite(y, ynew, k1, k7, h, th_, kd, 2)
+                dense(y, ynew, k1, k3, k4, k5, k6, k7, h, th_, kd, 2)
                 ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
                                   gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, s, smp, aux)
                 sst[s, 0] = v + th_ * h
@@ -650,7 +656,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 sst[s, 2] = kd[IB]
             # the stored history is a cubic through these samples: check it at the midpoint, since
             # its error feeds the next round trip and the Runge-Kutta estimate cannot see it
-            hermite(y, ynew, k1, k7, h, 0.5, kd, 2)
+            dense(y, ynew, k1, k3, k4, k5, k6, k7, h, 0.5, kd, 2)
             nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
                           gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, 4, smp, aux)
             st[S_NEVAL] += 3
