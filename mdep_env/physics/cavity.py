@@ -153,6 +153,9 @@ class SimulationResult:
     spectrum_power_W: np.ndarray | None = None
     spectrum_omega_sail_rad_s: np.ndarray | None = None
     controls: np.ndarray = field(default_factory=lambda: np.zeros((4, 0)))
+    #: rejected steps by the estimate that rejected them: Runge-Kutta error of q, of beta, of the
+    #: ground-energy quadrature, and the history-interpolant check (docs/solver.md)
+    rejected_by: dict[str, int] = field(default_factory=dict)
 
     @property
     def delta_v_over_c(self) -> float:
@@ -181,6 +184,7 @@ class SimulationResult:
             "n_steps": self.n_steps,
             "n_rejected": self.n_rejected,
             "n_evaluations": self.n_evaluations,
+            "rejected_by": dict(self.rejected_by),
             "wall_time_s": self.wall_time_s,
         }
 
@@ -566,6 +570,9 @@ class Simulator:
             peak_temperature_K=tmax if math.isfinite(tmax) else math.nan,
             spectrum_power_W=spec_p, spectrum_omega_sail_rad_s=spec_w,
             controls=self._ctrl[:, : self._nctrl].copy(),
+            rejected_by={name: int(self._st[i]) for name, i in (("rk_q", K.S_REJ_Q), ("rk_beta", K.S_REJ_B),
+                                                                 ("ledger_quadrature", K.S_REJ_E),
+                                                                 ("history", K.S_REJ_H))},
         )
 
 
