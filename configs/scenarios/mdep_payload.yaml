@@ -36,7 +36,7 @@ model:
   delay: exact
   diffraction: gaussian_focus # the focus is an action
 solver:
-  rtol: 1.0e-9                # RL needs speed more than 1e-11: Delta v to ~1e-9, ledger to ~1e-8
+  rtol: 1.0e-8                # episode returns within 2e-8 of rtol 1e-12 (docs/solver.md); ledger to ~1e-8
 thermal:
   model: band
   variant: low                # in-band absorptance 1e-6
