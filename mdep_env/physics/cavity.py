@@ -17,8 +17,9 @@ band-edge crossings, found by bisection on the history. Between those stops
 the state (q, beta and the ledger's energy accumulators) is integrated with the
 Dormand-Prince 5(4) pair; the light spectrum of each past step is stored as a
 cubic in ground time (four Lobatto samples), from which the light now leaving
-M_DE is read. Global order: 4 (the history interpolant), see
-``tests/physics/test_convergence.py``.
+M_DE is read. Nominal global order: 4 (the history interpolant); the observed order of
+Delta v against evaluations is printed by ``tests/physics/test_cavity.py::test_convergence_order_of_delta_v``
+(6.1 measured, rtol 1e-6..1e-10: a noisy fit). Step control and work budget: ``docs/solver.md``.
 
 Usage
 -----
