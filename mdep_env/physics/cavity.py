@@ -17,8 +17,9 @@ band-edge crossings, found by bisection on the history. Between those stops
 the state (q, beta and the ledger's energy accumulators) is integrated with the
 Dormand-Prince 5(4) pair; the light spectrum of each past step is stored as a
 cubic in ground time (four Lobatto samples), from which the light now leaving
-M_DE is read. Global order: 4 (the history interpolant), see
-``tests/physics/test_convergence.py``.
+M_DE is read. Nominal global order: 4 (the history interpolant); the observed order of
+Delta v against evaluations is printed by ``tests/physics/test_cavity.py::test_convergence_order_of_delta_v``
+(6.1 measured, rtol 1e-6..1e-10: a noisy fit). Step control and work budget: ``docs/solver.md``.
 
 Usage
 -----
@@ -40,6 +41,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from mdep_env.physics import kernel as K
+from mdep_env.physics.budget import check_budget
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
@@ -165,6 +167,9 @@ class SimulationResult:
     spectrum_power_W: np.ndarray | None = None
     spectrum_omega_sail_rad_s: np.ndarray | None = None
     controls: np.ndarray = field(default_factory=lambda: np.zeros((4, 0)))
+    #: rejected steps by the estimate that rejected them: Runge-Kutta error of q, of beta, of the
+    #: ground-energy quadrature, and the history-interpolant check (docs/solver.md)
+    rejected_by: dict[str, int] = field(default_factory=dict)
 
     @property
     def delta_v_over_c(self) -> float:
@@ -193,6 +198,7 @@ class SimulationResult:
             "n_steps": self.n_steps,
             "n_rejected": self.n_rejected,
             "n_evaluations": self.n_evaluations,
+            "rejected_by": dict(self.rejected_by),
             "wall_time_s": self.wall_time_s,
             "first_call_s": first_call_s(),
             "process_cpu_s": time.process_time(),
@@ -252,6 +258,12 @@ class Simulator:
         Override the sail response (sail frame) built from the scenario.
     ground : (Mirror, fill_factor, design_cutoff_ratio), optional
         Override the ground mirror built from the scenario.
+
+    Raises
+    ------
+    ScenarioError
+        If the estimated work or memory of the launch exceeds ``solver.max_work`` or
+        ``solver.max_memory_MB`` (see :mod:`mdep_env.physics.budget`).
     """
 
     def __init__(self, scenario: Scenario | str | Mapping = "seed", record: str | None = "nodes",
@@ -262,6 +274,8 @@ class Simulator:
             raise ValueError(f"record = {record!r} is not allowed; allowed one of 'nodes', 'spectrum', None")
         self.record = record
         s = self.scenario
+        #: the a-priori cost of the launch; past solver.max_work / max_memory_MB this raises ScenarioError
+        self.work_estimate = check_budget(s, record)
         self._sail = sail if sail is not None else sail_mirror(s)
         g, b, design = ground if ground is not None else ground_mirror(s)
         self._ground, self._b, self._cut_design = g, b, design
@@ -592,6 +606,9 @@ class Simulator:
             peak_temperature_K=tmax if math.isfinite(tmax) else math.nan,
             spectrum_power_W=spec_p, spectrum_omega_sail_rad_s=spec_w,
             controls=self._ctrl[:, : self._nctrl].copy(),
+            rejected_by={name: int(self._st[i]) for name, i in (("rk_q", K.S_REJ_Q), ("rk_beta", K.S_REJ_B),
+                                                                 ("ledger_quadrature", K.S_REJ_E),
+                                                                 ("history", K.S_REJ_H))},
         )
 
 

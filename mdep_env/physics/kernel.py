@@ -83,7 +83,13 @@ S_NALIVE = 17  # live components at the node
 S_FORCE = 18  # force at the node, N
 S_NCOMP0 = 19  # components at the sail at the step start (right limit)
 S_TPEAK_STEP = 20  # peak temperature since the last reset_peak, K
-NS = 21
+S_REJ_Q = 21  # rejections decided by the Runge-Kutta estimate of q
+S_REJ_B = 22  # ... of beta (or beta >= 1)
+S_REJ_E = 23  # ... of the ground-energy quadrature
+S_REJ_H = 24  # rejections by the history-interpolant check
+S_ERRPREV = 25  # error norm of the previous accepted step
+S_REJFLAG = 26  # 1 if the step now being taken followed a rejection
+NS = 27
 
 ST_DONE = 0
 ST_GROW_PIECES = 1
@@ -91,6 +97,18 @@ ST_GROW_COMPS = 2
 ST_GROW_FRONTS = 3
 ST_GROW_REC = 4
 ST_FAIL = 5
+
+# Step-size control (see docs/solver.md for the measurements behind these choices). The light read
+# from the history is a cubic per piece, continuous but with small slope jumps at piece ends and at
+# untracked images of past force jumps: the error estimates then grow faster than h^5 and erratically,
+# so the controller grows cautiously (PI control, growth <= 2, none right after a rejection) and
+# shrinks after a rejection as if the error were ~h^2.
+SAFETY = 0.9
+GROW_MAX = 2.0
+SHRINK_MIN = 0.2
+PI_BETA = 0.08  # Gustafsson / Hairer PI controller: h *= SAFETY err^-(0.2 - 0.75 beta) err_prev^beta
+REJ_EXP = 0.5
+SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % of it (smaller: the grid never coarsens)
 
 EPS_SIDE = 1e-11  # one-sided limits: a relative frequency offset beyond the dense-output error
 
@@ -103,6 +121,8 @@ A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 
 B1, B3, B4, B5, B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
 E1, E3, E4, E5, E6, E7 = -71 / 57600, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40
 C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
+D1, D3, D4 = -12715105075 / 11282082432, 87487479700 / 32700410799, -10690763975 / 1880347072
+D5, D6, D7 = 701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29380423
 
 # Lobatto 4-point nodes on [0, 1]
 L1 = 0.5 - 0.5 / math.sqrt(5.0)
@@ -309,16 +329,20 @@ def in_band(w, p):
 
 
 @numba.njit(cache=True)
-def hermite(y0, y1, f0, f1, h, th, out, n):
-    """Cubic Hermite interpolation of the first ``n`` state entries at fraction ``th`` of the step."""
-    t2 = th * th
-    t3 = t2 * th
-    h00 = 2 * t3 - 3 * t2 + 1
-    h10 = t3 - 2 * t2 + th
-    h01 = -2 * t3 + 3 * t2
-    h11 = t3 - t2
+def dense(y0, y1, k1, k3, k4, k5, k6, k7, h, th, out, n):
+    """Dormand-Prince 4th-order continuous extension of the first ``n`` state entries at fraction ``th``.
+
+    Hairer, Norsett, Wanner, Solving ODEs I, section II.6 (``contd5``). A cubic Hermite through the
+    step's ends is one order lower: its error, not the Runge-Kutta one, then sets the history samples
+    and the band-edge crossings.
+    """
+    th1 = 1.0 - th
     for i in range(n):
-        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
+        r2 = y1[i] - y0[i]
+        r3 = h * k1[i] - r2
+        r4 = r2 - h * k7[i] - r3
+        r5 = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
+        out[i] = y0[i] + th * (r2 + th1 * (r3 + th * (r4 + th1 * r5)))
 
 
 @numba.njit(cache=True)
@@ -430,6 +454,14 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         stop_g = 0.0
         if npc > 0:
             h = min(h, pc_g[npc - 1, 3] - v)
+            if par[P_DELAY] < 0.5:
+                # the history is a cubic per piece, only continuous across piece boundaries: a step
+                # that ends on one sees a smooth integrand instead of a kink at a random place
+                jb = find_piece(v + h, -1, pc_g, npc, hint[0])
+                if jb >= 0:
+                    gb = pc_g[jb, 0]
+                    if v + SNAP_MIN * h < gb < v + h:
+                        h = gb - v
         head = int(st[S_FRHEAD])
         if head < int(st[S_NFR]) and fr_g[head] - v <= h:
             h = fr_g[head] - v
@@ -532,21 +564,27 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             st[S_NEVAL] += 6
             if ynew[IB] >= 1.0 or not math.isfinite(ynew[IB]):
                 err = 1e10
+                cause = S_REJ_B
             else:
                 eq = h * (E1 * k1[IQ] + E3 * k3[IQ] + E4 * k4[IQ] + E5 * k5[IQ] + E6 * k6[IQ] + E7 * k7[IQ])
                 eb = h * (E1 * k1[IB] + E3 * k3[IB] + E4 * k4[IB] + E5 * k5[IB] + E6 * k6[IB] + E7 * k7[IB])
                 sq = rtol * max(abs(y[IQ]), abs(ynew[IQ]))
                 sb = rtol * max(abs(y[IB]), abs(ynew[IB])) + 1e-300
                 err = max(abs(eq) / sq, abs(eb) / sb)
+                cause = S_REJ_Q if abs(eq) / sq >= abs(eb) / sb else S_REJ_B
                 # the light the ground processes is read from the stored pieces, which can be
                 # much shorter than this step: control the quadrature of those energies too
                 se = rtol * max(ynew[I_ARR], 1e-300)
                 for ii in (I_GLOST, I_GDEP):
                     ee = h * (E1 * k1[ii] + E3 * k3[ii] + E4 * k4[ii] + E5 * k5[ii] + E6 * k6[ii] + E7 * k7[ii])
-                    err = max(err, abs(ee) / se)
+                    if abs(ee) / se > err:
+                        err = abs(ee) / se
+                        cause = S_REJ_E
             if err > 1.0:
                 st[S_NREJ] += 1
-                h = h * max(0.2, 0.9 * err ** -0.2)
+                st[cause] += 1
+                st[S_REJFLAG] = 1.0
+                h = h * max(SHRINK_MIN, SAFETY * err ** -REJ_EXP)
                 stop = 0
                 edge_j = -1
                 if final:
@@ -579,7 +617,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                         mid = 0.5 * (lo + hi)
                         if mid <= lo or mid >= hi:
                             break
-                        hermite(y, ynew, k1, k7, h, mid, kd, 2)
+                        dense(y, ynew, k1, k3, k4, k5, k6, k7, h, mid, kd, 2)
                         gmid = v + mid * h
                         if cross == 0:
                             wl = par[P_WL]
@@ -608,9 +646,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         v_end = stop_g if (stop > 0) else v + h
         err_h = 0.0
         if h > 0.0:
-            # interior Lobatto samples from the Hermite dense output
+            # interior Lobatto samples from the dense output
             for s, th_ in ((1, L1), (2, L2)):
-                hermite(y, ynew, k1, k7, h, th_, kd, 2)
+                dense(y, ynew, k1, k3, k4, k5, k6, k7, h, th_, kd, 2)
                 ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
                                   gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, s, smp, aux)
                 sst[s, 0] = v + th_ * h
@@ -618,7 +656,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 sst[s, 2] = kd[IB]
             # the stored history is a cubic through these samples: check it at the midpoint, since
             # its error feeds the next round trip and the Runge-Kutta estimate cannot see it
-            hermite(y, ynew, k1, k7, h, 0.5, kd, 2)
+            dense(y, ynew, k1, k3, k4, k5, k6, k7, h, 0.5, kd, 2)
             nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
                           gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, 4, smp, aux)
             st[S_NEVAL] += 3
@@ -641,7 +679,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 err_h = abs(xm - xc) / smax * h * abs(k1[IB]) / (rtol * ynew[IB])
             if err_h > 1.0 and h > 1e-9 * max(1.0, abs(v)):
                 st[S_NREJ] += 1
-                st[S_H] = h * max(0.2, 0.9 * err_h ** -0.2)
+                st[S_REJ_H] += 1
+                st[S_REJFLAG] = 1.0
+                st[S_H] = h * max(SHRINK_MIN, SAFETY * err_h ** -REJ_EXP)
                 continue
         else:
             for s in (1, 2):
@@ -726,10 +766,14 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             if top > st[S_NCREATED]:
                 st[S_NCREATED] = top
         err = max(err, err_h)
+        gmax = 1.0 if st[S_REJFLAG] > 0.5 else GROW_MAX
+        st[S_REJFLAG] = 0.0
         if h > 0.0 and err > 0.0:
-            fac = min(5.0, max(0.2, 0.9 * err ** -0.2))
+            fac = SAFETY * err ** (-0.2 + 0.75 * PI_BETA) * max(st[S_ERRPREV], 1e-4) ** PI_BETA
+            st[S_ERRPREV] = err
+            fac = min(gmax, max(SHRINK_MIN, fac))
         else:
-            fac = 5.0
+            fac = gmax
         if stop == 0 and not final:
             st[S_H] = h * fac
         else:
