@@ -243,7 +243,13 @@ def train(
     verbose: int = 1,
     max_minutes: float | None = None,
     vec_env: str | None = None,
+    callbacks: list | None = None,
 ) -> Path:
+    """Train one PPO run into its run folder and return the folder.
+
+    ``callbacks``: extra SB3 callbacks run after the checkpoint and evaluation callbacks (agents.sweep
+    reports progress to Ray Tune through one).
+    """
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
@@ -314,6 +320,7 @@ def train(
     with open(run_dir / "config.yaml", "w") as fh:
         yaml.safe_dump(used, fh, sort_keys=False)
 
+    callbacks_extra = list(callbacks or [])
     callbacks = [
         CheckpointCallback(
             max(1, int(agent["checkpoint_freq"]) // n_envs),
@@ -334,6 +341,7 @@ def train(
     ]
     if max_minutes:
         callbacks.append(WallClockLimit(60.0 * float(max_minutes)))
+    callbacks.extend(callbacks_extra)
     remaining = max(0, total - done)
     t0 = time.time()
     model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=not resume, tb_log_name="ppo")

@@ -1,4 +1,4 @@
-"""Command line for physicists: ``mdep simulate | figures | design-mirror | reflectance``."""
+"""Command line for physicists: ``mdep simulate | figures | sweep | design-mirror | reflectance | ...``."""
 
 from __future__ import annotations
 
@@ -60,6 +60,7 @@ DELEGATES = {
     "cutoff-study": ("mdep_env.studies.cutoff", "the seed's cut-off study (Delta v and peak T vs w_c)"),
     "robustness": ("mdep_env.studies.robustness", "Delta v when every reflectance changes by 5 %%"),
     "designs": ("mdep_env.studies.designs", "Delta v of the seed protocol with the sail designs"),
+    "sweep": ("mdep_env.sweep", "a grid of scenario overrides run as Ray tasks -> one table"),
 }
 
 
