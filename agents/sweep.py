@@ -1,0 +1,547 @@
+"""Training sweeps on Ray Tune: a search space of ``agents.train`` runs, each evaluated on held-out seeds.
+
+    python -m agents.sweep --config configs/sweeps/NAME.yaml [--address auto | ray://HOST:10001]
+                           [--out DIR] [--resume] [--num-cpus N]
+
+A sweep file (YAML)::
+
+    name: ppo_seeds                  # the Tune experiment's name
+    train_config: ../ppo/default.yaml  # the agents.train config every trial starts from (relative: this file's folder)
+    n_timesteps: 2000000             # optional: overrides the config's n_timesteps
+    param_space:                     # Tune's search space over the config's keys
+      seed: {grid_search: [0, 1, 2, 3, 4]}         # seed = agents.seed, the training seed
+      learning_rate: {grid_search: [1.0e-4, 3.0e-4]}   # a hyper-parameter of the env's section
+      agents.vec_env: dummy                         # agents.KEY: an agents.train setting
+      # distributions: {choice: [...]}, {uniform: [lo, hi]}, {loguniform: [lo, hi]}, {randint: [lo, hi]}
+    num_samples: 1                   # Tune's samples of the space (each grid repeated num_samples times)
+    search_alg: null                 # optional: {name: hyperopt | optuna | ..., KEY: VALUE} (tune.create_searcher)
+    max_concurrent_trials: null
+    cpus_per_trial: 1
+    evaluation:
+      env: null                      # env id of the held-out evaluation (default: agents.eval_env or the training env)
+      episodes: 10                   # held-out episodes: seeds seed_offset .. seed_offset + episodes - 1
+      seed_offset: 100000            # away from the training (seed + i) and EvalCallback (seed + 10000) seeds
+      every: 100000                  # env steps between intermediate evaluations (each one a Tune checkpoint)
+    metric: delta_v_mean             # what Tune ranks trials by
+    mode: max
+
+Each trial is one ``agents.train`` run (its run folder in ``<out>/runs/<trial name>``, as agents.train writes
+it); every ``evaluation.every`` env steps the current policy runs the held-out episodes and the trial reports
+the result to Tune with a checkpoint (model + VecNormalize statistics), and at the end the final model does.
+A stopped sweep (Ctrl-C, a lost node) continues with ``--resume``: finished trials are kept, unfinished ones
+continue from their last checkpoint (:meth:`ray.tune.Tuner.restore`). The results, aggregated over training
+seeds with :mod:`agents.stats` (IQM and mean with 95 % bootstrap intervals, paired differences against the first
+configuration), are written to ``<out>/results.md`` and ``<out>/results.json``; Tune's own records are in
+``<out>/tune/<name>``. Without ``--address`` Ray starts embedded on loopback (:func:`mdep_env.sweep.start_ray`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import inspect
+import json
+import shutil
+import sys
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.train import AGENT_DEFAULTS, ZOO_KEYS, _eval_dict, load_config
+
+__all__ = ["SweepError", "SweepSpec", "aggregate", "load_sweep", "run_sweep", "run_trial", "search_space", "train_run"]
+
+SWEEP_KEYS = {
+    "name",
+    "train_config",
+    "n_timesteps",
+    "param_space",
+    "num_samples",
+    "search_alg",
+    "max_concurrent_trials",
+    "cpus_per_trial",
+    "evaluation",
+    "metric",
+    "mode",
+}
+EVAL_DEFAULTS: dict[str, Any] = {"env": None, "episodes": 10, "seed_offset": 100_000, "every": 100_000}
+SEED_KEY = "agents.seed"
+# Tune's search-space constructors a sweep file may name: {constructor: arguments}
+SPACE_FUNCTIONS = ("grid_search", "choice", "uniform", "loguniform", "randint", "lograndint", "randn")
+# numbers of a report that do not depend on where or when the trial ran
+TIMING_KEYS = ("wall_time_s", "steps_per_s", "node_id")
+
+
+class SweepError(ValueError):
+    """A sweep file is malformed; the message names the field and what is allowed."""
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep file (see the module docstring for every field)."""
+
+    name: str
+    train_config: Path
+    env_id: str
+    param_space: dict[str, Any]
+    n_timesteps: int | None = None
+    num_samples: int = 1
+    search_alg: dict[str, Any] | None = None
+    max_concurrent_trials: int | None = None
+    cpus_per_trial: float = 1.0
+    evaluation: dict[str, Any] = field(default_factory=lambda: dict(EVAL_DEFAULTS))
+    metric: str = "delta_v_mean"
+    mode: str = "max"
+
+
+def _int(path: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise SweepError(f"{path} = {value!r} must be an integer in [{lo}, {hi}]")
+    return value
+
+
+def _hp_names() -> set[str]:
+    from stable_baselines3 import PPO
+
+    return set(inspect.signature(PPO.__init__).parameters) - {"self", "env", "seed", "device"} | ZOO_KEYS
+
+
+def _param_key(key: str, hp_names: set[str]) -> str:
+    """A param_space key -> its canonical form (``seed`` -> ``agents.seed``), or SweepError."""
+    if key == "seed":
+        return SEED_KEY
+    if key.startswith("agents."):
+        if key[7:] not in AGENT_DEFAULTS:
+            raise SweepError(f"param_space.{key}: unknown agents setting; known {sorted(AGENT_DEFAULTS)}")
+        return key
+    if key not in hp_names:
+        raise SweepError(
+            f"param_space.{key}: not a PPO or rl-zoo3 hyper-parameter (nor seed / agents.KEY); known {sorted(hp_names)}"
+        )
+    return key
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep file.
+
+    Raises
+    ------
+    SweepError
+        For an unknown key, a wrong value, or a param_space key that agents.train would not use.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise SweepError(f"sweep file {str(p)!r} does not exist")
+    with open(p) as fh:
+        data = yaml.safe_load(fh) or {}
+    if not isinstance(data, Mapping):
+        raise SweepError(f"{p}: a sweep file must be a mapping")
+    unknown = set(data) - SWEEP_KEYS
+    if unknown:
+        raise SweepError(f"unknown sweep key(s) {sorted(unknown)}; known: {', '.join(sorted(SWEEP_KEYS))}")
+    if "train_config" not in data:
+        raise SweepError("train_config is missing: the agents.train YAML every trial starts from")
+    cfg = Path(str(data["train_config"]))
+    cfg = (cfg if cfg.is_absolute() else p.resolve().parent / cfg).resolve()
+    if not cfg.exists():
+        raise SweepError(f"train_config = {data['train_config']!r}: {cfg} does not exist")
+    try:
+        env_id, _, _ = load_config(cfg)
+    except ValueError as exc:
+        raise SweepError(f"train_config: {exc}") from None
+    raw_space = data.get("param_space") or {}
+    if not isinstance(raw_space, Mapping):
+        raise SweepError("param_space must be a mapping of config keys to values or search-space entries")
+    names = _hp_names()
+    space = {}
+    for key, val in raw_space.items():
+        if isinstance(val, Mapping):
+            if len(val) != 1 or next(iter(val)) not in SPACE_FUNCTIONS:
+                raise SweepError(f"param_space.{key} = {dict(val)!r}: a search-space entry is one of "
+                                 f"{{{', '.join(SPACE_FUNCTIONS)}: [arguments]}}")
+            ((fn, args),) = val.items()
+            if not isinstance(args, list) or not args:
+                raise SweepError(f"param_space.{key}.{fn} takes a non-empty list, got {args!r}")
+        space[_param_key(str(key), names)] = copy.deepcopy(val)
+    ev = {**EVAL_DEFAULTS, **(data.get("evaluation") or {})}
+    if set(ev) - set(EVAL_DEFAULTS):
+        raise SweepError(f"unknown evaluation key(s) {sorted(set(ev) - set(EVAL_DEFAULTS))}; known {sorted(EVAL_DEFAULTS)}")
+    _int("evaluation.episodes", ev["episodes"], 1, 100_000)
+    _int("evaluation.seed_offset", ev["seed_offset"], 0, 2**31 - 1)
+    _int("evaluation.every", ev["every"], 1, 10**12)
+    n_ts = data.get("n_timesteps")
+    if n_ts is not None:
+        n_ts = _int("n_timesteps", int(float(n_ts)) if isinstance(n_ts, (float, str)) else n_ts, 1, 10**12)
+    cpus = data.get("cpus_per_trial", 1)
+    if isinstance(cpus, bool) or not isinstance(cpus, (int, float)) or not 0 < cpus <= 1024:
+        raise SweepError(f"cpus_per_trial = {cpus!r} is out of range; allowed (0, 1024]")
+    mode = data.get("mode", "max")
+    if mode not in ("max", "min"):
+        raise SweepError(f"mode = {mode!r} is not allowed; allowed 'max', 'min'")
+    alg = data.get("search_alg")
+    if alg is not None and (not isinstance(alg, Mapping) or "name" not in alg):
+        raise SweepError(f"search_alg = {alg!r} must be a mapping with a name (see ray.tune.create_searcher)")
+    mct = data.get("max_concurrent_trials")
+    return SweepSpec(
+        name=str(data.get("name", p.stem)),
+        train_config=cfg,
+        env_id=env_id,
+        param_space=space,
+        n_timesteps=n_ts,
+        num_samples=_int("num_samples", data.get("num_samples", 1), 1, 1_000_000),
+        search_alg=dict(alg) if alg else None,
+        max_concurrent_trials=None if mct is None else _int("max_concurrent_trials", mct, 1, 100_000),
+        cpus_per_trial=float(cpus),
+        evaluation=ev,
+        metric=str(data.get("metric", "delta_v_mean")),
+        mode=mode,
+    )
+
+
+def search_space(spec: SweepSpec) -> dict[str, Any]:
+    """The sweep's param_space as Tune's search space (``{grid_search: [...]}`` -> ``tune.grid_search([...])``)."""
+    from ray import tune
+
+    out = {}
+    for key, val in spec.param_space.items():
+        if isinstance(val, Mapping):
+            ((fn, args),) = val.items()
+            out[key] = tune.grid_search(args) if fn == "grid_search" else getattr(tune, fn)(*args)
+        else:
+            out[key] = val
+    return out
+
+
+# -- one trial ----------------------------------------------------------------------------------------
+
+
+def trial_config(spec: SweepSpec, params: Mapping[str, Any]) -> dict[str, Any]:
+    """The agents.train YAML of one trial: the sweep's train_config with the trial's parameters applied."""
+    with open(spec.train_config) as fh:
+        data = yaml.safe_load(fh)
+    hp = data[spec.env_id]
+    agents = data.setdefault("agents", {}) or {}
+    data["agents"] = agents
+    if spec.n_timesteps is not None:
+        hp["n_timesteps"] = spec.n_timesteps
+    for key, val in params.items():
+        if key.startswith("agents."):
+            agents[key[7:]] = val
+        else:
+            hp[key] = val
+    return data
+
+
+def train_run(config: Path, run_dir: Path, callback, resume: Path | None = None) -> Path:
+    """The sweep's one call into agents.train: train a run folder, with ``callback`` as a progress hook."""
+    from agents.train import train
+
+    return train(config, out=run_dir, resume=resume, progress_bar=False, verbose=0, callbacks=[callback])
+
+
+def _eval_env(spec: SweepSpec, data: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    """The held-out evaluation's env id and gym.make keyword arguments (the training env's env_kwargs)."""
+    env_id = spec.evaluation["env"] or (data.get("agents") or {}).get("eval_env") or spec.env_id
+    return env_id, dict(_eval_dict(data[spec.env_id].get("env_kwargs")) or {})
+
+
+def evaluate_folder(folder: Path, spec: SweepSpec, data: Mapping[str, Any]) -> dict[str, Any]:
+    """Run the held-out episodes of the policy in ``folder`` (model.zip, vecnormalize.pkl, config.yaml)."""
+    from agents.evaluate import evaluate
+    from agents.policy import PPOPolicy
+
+    env_id, kwargs = _eval_env(spec, data)
+    pol = PPOPolicy(folder, name="trial")
+    ev = spec.evaluation
+    results, records = evaluate(
+        [pol], ev["episodes"], [env_id], env_kwargs=kwargs, figures=False, verbose=False, seed_offset=ev["seed_offset"]
+    )
+    s = dict(results[env_id]["trial"])
+    s.pop("wall_s", None)
+    s["episode_delta_v"] = [r.delta_v_over_c for r in records[env_id]["trial"]]
+    s["eval_env"] = env_id
+    return s
+
+
+def _snapshot(model, run_dir: Path) -> Path:
+    """model.zip, vecnormalize.pkl and config.yaml of the current model in a new temporary folder."""
+    d = Path(tempfile.mkdtemp(prefix="sweep-ckpt-"))
+    model.save(d / "model.zip")
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(d / "vecnormalize.pkl"))
+    shutil.copy(run_dir / "config.yaml", d / "config.yaml")
+    return d
+
+
+def _reporter(spec: SweepSpec, data: Mapping[str, Any], run_dir: Path, report: Callable[[dict, Path], None]):
+    """An SB3 callback: every evaluation.every env steps, evaluate the current policy and report it."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    every = int(spec.evaluation["every"])
+
+    class TuneReport(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.next_at = (self.num_timesteps // every + 1) * every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_at:
+                self.next_at += every
+                snap = _snapshot(self.model, run_dir)
+                try:
+                    metrics = evaluate_folder(snap, spec, data)
+                    report({"timesteps": int(self.num_timesteps), "final": False, **metrics}, snap)
+                finally:
+                    shutil.rmtree(snap, ignore_errors=True)
+            return True
+
+    return TuneReport()
+
+
+def run_trial(
+    spec: SweepSpec,
+    params: Mapping[str, Any],
+    run_dir: str | Path,
+    report: Callable[[dict, Path], None],
+    resume_from: str | Path | None = None,
+) -> dict[str, Any]:
+    """One trial: train the run folder, reporting intermediate evaluations, then evaluate the final model.
+
+    Parameters
+    ----------
+    report : callable(metrics, folder)
+        Called at every evaluation with the metrics and a folder holding the model to checkpoint
+        (``tune.report`` in a sweep; a list's append for a serial run).
+    resume_from : path, optional
+        A checkpoint folder of this trial (model.zip, vecnormalize.pkl) to continue from.
+
+    Returns
+    -------
+    dict
+        The final report's metrics.
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    data = trial_config(spec, params)
+    cfg = run_dir / "trial_config.yaml"
+    with open(cfg, "w") as fh:
+        yaml.safe_dump(data, fh, sort_keys=False)
+    resume = None
+    if resume_from is not None:
+        # agents.train resumes from model.zip with vecnormalize.pkl beside it
+        keep = run_dir / "resumed_from"
+        shutil.rmtree(keep, ignore_errors=True)
+        shutil.copytree(resume_from, keep)
+        resume = keep / "model.zip"
+    train_run(cfg, run_dir, _reporter(spec, data, run_dir, report), resume)
+    with open(run_dir / "meta.json") as fh:
+        meta = json.load(fh)
+    final = {"timesteps": int(meta["timesteps"]), "final": True, **evaluate_folder(run_dir, spec, data)}
+    final.update(wall_time_s=meta["wall_time_s"], steps_per_s=meta["steps_per_s"], run_dir=str(run_dir))
+    with open(run_dir / "sweep_result.json", "w") as fh:
+        json.dump({"params": dict(params), **final}, fh, indent=1)
+    report(final, run_dir)
+    return final
+
+
+def _tune_trial(config: dict[str, Any], spec: SweepSpec, runs_dir: str) -> None:
+    """The Tune trainable: one :func:`run_trial`, reported with tune.report and checkpoints."""
+    import ray
+    from ray import tune
+
+    node = ray.get_runtime_context().get_node_id()
+
+    def report(metrics: dict, folder: Path) -> None:
+        ckpt = Path(tempfile.mkdtemp(prefix="sweep-tune-"))
+        try:
+            for name in ("model.zip", "vecnormalize.pkl", "config.yaml"):
+                if (folder / name).exists():
+                    shutil.copy(folder / name, ckpt / name)
+            tune.report({**metrics, "node_id": node}, checkpoint=tune.Checkpoint.from_directory(str(ckpt)))
+        finally:
+            shutil.rmtree(ckpt, ignore_errors=True)
+
+    run_dir = Path(runs_dir) / tune.get_context().get_trial_name()
+    ckpt = tune.get_checkpoint()
+    if ckpt is None:
+        run_trial(spec, config, run_dir, report)
+        return
+    with ckpt.as_directory() as d:
+        run_trial(spec, config, run_dir, report, resume_from=d)
+
+
+# -- the sweep ----------------------------------------------------------------------------------------
+
+
+def run_sweep(
+    config: str | Path,
+    out: str | Path | None = None,
+    address: str | None = None,
+    resume: bool = False,
+    num_cpus: int | None = None,
+    callbacks: list | None = None,
+) -> dict[str, Any]:
+    """Run (or, with ``resume``, continue) a sweep; write the results table; return it as a dict.
+
+    ``callbacks``: Ray Tune callbacks (``ray.tune.Callback``) added to the run.
+    """
+    from ray import tune
+
+    from mdep_env.sweep import start_ray
+
+    spec = load_sweep(config)
+    outp = Path(out or Path("runs") / "sweeps" / spec.name).resolve()
+    storage = outp / "tune"
+    exp = storage / spec.name
+    if resume and not tune.Tuner.can_restore(str(exp)):
+        raise SweepError(f"--resume: no sweep to resume in {exp}")
+    if not resume and exp.exists():
+        raise SweepError(f"{exp} exists: continue it with --resume, or choose another --out")
+    trainable = tune.with_resources(
+        tune.with_parameters(_tune_trial, spec=spec, runs_dir=str(outp / "runs")), {"cpu": spec.cpus_per_trial}
+    )
+    started = start_ray(address, num_cpus)
+    try:
+        if resume:
+            tuner = tune.Tuner.restore(str(exp), trainable, resume_unfinished=True, resume_errored=True)
+        else:
+            search_alg = None
+            if spec.search_alg:
+                kw = dict(spec.search_alg)
+                search_alg = tune.create_searcher(kw.pop("name"), metric=spec.metric, mode=spec.mode, **kw)
+            tuner = tune.Tuner(
+                trainable,
+                param_space=search_space(spec),
+                tune_config=tune.TuneConfig(
+                    metric=spec.metric,
+                    mode=spec.mode,
+                    num_samples=spec.num_samples,
+                    search_alg=search_alg,
+                    max_concurrent_trials=spec.max_concurrent_trials,
+                ),
+                run_config=tune.RunConfig(
+                    name=spec.name,
+                    storage_path=str(storage),
+                    callbacks=callbacks,
+                    checkpoint_config=tune.CheckpointConfig(num_to_keep=2),
+                    verbose=1,
+                ),
+            )
+        grid = tuner.fit()
+    finally:
+        if started:
+            import ray
+
+            ray.shutdown()
+    trials = []
+    for r in grid:
+        if r.metrics and r.metrics.get("final"):
+            trials.append({"params": {k: r.config[k] for k in sorted(r.config)}, "metrics": dict(r.metrics)})
+    table = aggregate(trials, n_expected=len(grid))
+    outp.mkdir(parents=True, exist_ok=True)
+    with open(outp / "results.json", "w") as fh:
+        json.dump(table, fh, indent=1, default=str)
+    (outp / "results.md").write_text(markdown(table))
+    return table
+
+
+def aggregate(trials: list[dict[str, Any]], n_expected: int | None = None) -> dict[str, Any]:
+    """Group finished trials by their parameters except the training seed; IQM and mean over seeds.
+
+    Each trial's score is its final held-out ``delta_v_mean``. Groups after the first get the paired
+    difference to the first group over the seeds both have.
+    """
+    from agents.stats import iqm_interval, mean_interval, paired_difference
+
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for t in trials:
+        key = json.dumps({k: v for k, v in t["params"].items() if k != SEED_KEY}, sort_keys=True, default=str)
+        groups.setdefault(key, []).append(t)
+    rows = []
+    first: dict[Any, float] | None = None
+    for key, ts in groups.items():
+        ts.sort(key=lambda t: str(t["params"].get(SEED_KEY)))
+        by_seed = {t["params"].get(SEED_KEY): float(t["metrics"]["delta_v_mean"]) for t in ts}
+        scores = np.array(list(by_seed.values()))
+        row: dict[str, Any] = {
+            "params": json.loads(key),
+            "seeds": list(by_seed),
+            "runs": len(ts),
+            "delta_v_iqm": iqm_interval(scores).as_dict(),
+            "delta_v_mean": mean_interval(scores).as_dict(),
+            "violations": int(sum(t["metrics"]["violations"] for t in ts)),
+            "episodes": int(sum(t["metrics"]["episodes"] for t in ts)),
+            "run_dirs": [t["metrics"].get("run_dir") for t in ts],
+        }
+        if first is None:
+            first = by_seed
+        else:
+            common = [s for s in by_seed if s in first]
+            if common:
+                diff, wins = paired_difference([by_seed[s] for s in common], [first[s] for s in common])
+                row["vs_first"] = {**diff.as_dict(), "probability_of_improvement": wins, "seeds": common}
+        rows.append(row)
+    return {"groups": rows, "trials": trials, "finished": len(trials), "expected": n_expected}
+
+
+def markdown(table: dict[str, Any]) -> str:
+    """The aggregated table as markdown."""
+    lines = [
+        f"{table['finished']} of {table['expected']} trials finished. Score: each run's mean Delta v/c over the "
+        "held-out episodes; IQM and mean over training seeds with 95 % bootstrap intervals.",
+        "",
+        "| parameters | seeds | Delta v/c IQM [95 % CI] | mean [95 % CI] | violations / episodes "
+        "| vs first: mean diff [CI], P(better) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for g in table["groups"]:
+        iq, mn = g["delta_v_iqm"], g["delta_v_mean"]
+        vs = g.get("vs_first")
+        vs_txt = ""
+        if vs:
+            vs_txt = f"{vs['point']:+.4g} [{vs['low']:+.4g}, {vs['high']:+.4g}], {vs['probability_of_improvement']:.2f}"
+        params = ", ".join(f"{k}={v}" for k, v in g["params"].items()) or "(base config)"
+        lines.append(
+            f"| {params} | {len(g['seeds'])} | {iq['point']:.5f} [{iq['low']:.5f}, {iq['high']:.5f}] "
+            f"| {mn['point']:.5f} [{mn['low']:.5f}, {mn['high']:.5f}] | {g['violations']} / {g['episodes']} | {vs_txt} |"
+        )
+    lines += ["", "| trial run folder | seed | Delta v/c (held-out mean) | node |", "|---|---|---|---|"]
+    for t in table["trials"]:
+        m = t["metrics"]
+        seed = t["params"].get(SEED_KEY)
+        lines.append(f"| {m.get('run_dir')} | {seed} | {m['delta_v_mean']:.5f} | {m.get('node_id', '')} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m agents.sweep", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", required=True, help="sweep YAML, e.g. configs/sweeps/tiny.yaml")
+    ap.add_argument("--address", default=None, help="attach to a running Ray cluster: auto, HOST:PORT or ray://HOST:PORT")
+    ap.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name>); shared storage on a cluster")
+    ap.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
+    ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of the embedded Ray instance (default: all)")
+    a = ap.parse_args(argv)
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        print("agents.sweep: Ray is not installed: pip install 'mdep-env[ray]'", file=sys.stderr)
+        return 2
+    if a.num_cpus is not None and a.num_cpus < 1:
+        print(f"agents.sweep: --num-cpus = {a.num_cpus} is out of range; allowed >= 1", file=sys.stderr)
+        return 2
+    try:
+        table = run_sweep(a.config, a.out, a.address, a.resume, a.num_cpus)
+    except SweepError as exc:
+        print(f"agents.sweep: {exc}", file=sys.stderr)
+        return 2
+    print(markdown(table))
+    return 0 if table["finished"] == table["expected"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

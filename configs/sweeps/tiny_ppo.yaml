@@ -1,0 +1,23 @@
+# The agents.train config of the tiny sweep (configs/sweeps/tiny.yaml): PPO on short launches
+# (t_F = 50 s in 100 control intervals), a few thousand steps.
+MDEP-v0:
+  n_envs: 2
+  n_timesteps: 2048
+  policy: 'MlpPolicy'
+  n_steps: 128
+  batch_size: 128
+  n_epochs: 2
+  learning_rate: !!float 3e-4
+  normalize: true
+  policy_kwargs: "dict(net_arch=[32, 32])"
+  env_kwargs: "dict(overrides={'launch.t_final_s': 50.0})"
+  env_wrapper:
+    - agents.common.StructuredActionWrapper:
+        shaping_penalty: 20.0
+        shaping_margin: 0.985
+agents:
+  seed: 0
+  vec_env: dummy
+  eval_freq: 2048
+  n_eval_episodes: 1
+  checkpoint_freq: 1024
