@@ -217,6 +217,12 @@ def search_space(spec: SweepSpec) -> dict[str, Any]:
     return out
 
 
+def n_trials(spec: SweepSpec) -> int:
+    """Trials the sweep runs: num_samples times the grid's size (Tune creates them lazily)."""
+    sizes = [len(v["grid_search"]) for v in spec.param_space.values() if isinstance(v, Mapping) and "grid_search" in v]
+    return spec.num_samples * int(np.prod(sizes, dtype=np.int64))
+
+
 # -- one trial ----------------------------------------------------------------------------------------
 
 
@@ -442,7 +448,7 @@ def run_sweep(
     for r in grid:
         if r.metrics and r.metrics.get("final"):
             trials.append({"params": {k: r.config[k] for k in sorted(r.config)}, "metrics": dict(r.metrics)})
-    table = aggregate(trials, n_expected=len(grid))
+    table = aggregate(trials, n_expected=n_trials(spec))
     outp.mkdir(parents=True, exist_ok=True)
     with open(outp / "results.json", "w") as fh:
         json.dump(table, fh, indent=1, default=str)

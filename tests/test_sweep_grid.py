@@ -162,4 +162,4 @@ def test_trial_config_applies_parameters():
     data = asweep.trial_config(spec, {"agents.seed": 3, "learning_rate": 1e-3, "agents.vec_env": "mdep"})
     assert data["agents"]["seed"] == 3 and data["agents"]["vec_env"] == "mdep"
     assert data["MDEP-v0"]["learning_rate"] == 1e-3
-    assert data["MDEP-v0"]["n_timesteps"] == 2048
+    assert data["MDEP-v0"]["n_timesteps"] == 1024

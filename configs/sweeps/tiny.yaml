@@ -1,5 +1,5 @@
-# Two PPO trials (training seeds 0 and 1) of 2,048 steps on short launches, evaluated on two
-# held-out episodes every 1,024 steps: the tests' sweep.
+# Two PPO trials (training seeds 0 and 1) of 1,024 steps on short launches, evaluated on two
+# held-out episodes every 512 steps: the tests' sweep.
 #   python -m agents.sweep --config configs/sweeps/tiny.yaml --out runs/sweeps/tiny
 name: tiny
 train_config: tiny_ppo.yaml
@@ -9,6 +9,6 @@ cpus_per_trial: 1
 evaluation:
   episodes: 2
   seed_offset: 100000
-  every: 1024
+  every: 512
 metric: delta_v_mean
 mode: max

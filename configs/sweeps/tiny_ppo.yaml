@@ -1,11 +1,11 @@
 # The agents.train config of the tiny sweep (configs/sweeps/tiny.yaml): PPO on short launches
-# (t_F = 50 s in 100 control intervals), a few thousand steps.
+# (t_F = 50 s in 100 control intervals), 1,024 steps.
 MDEP-v0:
   n_envs: 2
-  n_timesteps: 2048
+  n_timesteps: 1024
   policy: 'MlpPolicy'
-  n_steps: 128
-  batch_size: 128
+  n_steps: 64
+  batch_size: 64
   n_epochs: 2
   learning_rate: !!float 3e-4
   normalize: true
@@ -18,6 +18,6 @@ MDEP-v0:
 agents:
   seed: 0
   vec_env: dummy
-  eval_freq: 2048
+  eval_freq: 1024
   n_eval_episodes: 1
-  checkpoint_freq: 1024
+  checkpoint_freq: 512
