@@ -128,6 +128,10 @@ class LaunchResult:
         """The deterministic numbers of the row (for comparing runs)."""
         return (self.delta_v_over_c, self.peak_temperature_K, self.ledger_relative_residual)
 
+    def same_physics(self, other: LaunchResult) -> bool:
+        """True when both rows' numbers are bit-for-bit equal (NaN equals NaN: no thermal model)."""
+        return bool(np.array_equal(self.physics(), other.physics(), equal_nan=True))
+
 
 # -- the grid file ------------------------------------------------------------------------------------
 

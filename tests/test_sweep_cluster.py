@@ -55,7 +55,7 @@ def test_mdep_sweep_two_nodes_equals_serial(cluster):
     assert [r.index for r in on_ray] == list(range(8))
     for a, b in zip(on_ray, serial, strict=True):
         assert a.overrides == b.overrides
-        assert a.physics() == b.physics()  # bit for bit
+        assert a.physics() == b.physics()  # bit for bit (all finite: the grid has a thermal model)
 
 
 def _reports_of(result) -> list[dict]:
