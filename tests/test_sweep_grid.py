@@ -163,3 +163,12 @@ def test_trial_config_applies_parameters():
     assert data["agents"]["seed"] == 3 and data["agents"]["vec_env"] == "mdep"
     assert data["MDEP-v0"]["learning_rate"] == 1e-3
     assert data["MDEP-v0"]["n_timesteps"] == 1024
+
+
+def test_ray_up_cluster_file_matches_rays_schema():
+    jsonschema = pytest.importorskip("jsonschema")
+    autoscaler = pytest.importorskip("ray.autoscaler")
+    schema = json.loads((Path(autoscaler.__file__).parent / "ray-schema.json").read_text())
+    cfg = yaml.safe_load((ROOT / "configs" / "ray" / "cluster.yaml").read_text())
+    jsonschema.validate(cfg, schema)
+    assert cfg["provider"]["type"] == "local"
