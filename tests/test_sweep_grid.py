@@ -172,3 +172,19 @@ def test_ray_up_cluster_file_matches_rays_schema():
     cfg = yaml.safe_load((ROOT / "configs" / "ray" / "cluster.yaml").read_text())
     jsonschema.validate(cfg, schema)
     assert cfg["provider"]["type"] == "local"
+
+
+def test_cutoff_grid_file_is_the_cutoff_study():
+    """configs/grids/cutoff.yaml runs the launches of mdep cutoff-study (now itself a grid of mdep_env.sweep)."""
+    from mdep_env.studies.cutoff import study
+
+    g = sweep.load_grid(ROOT / "configs" / "grids" / "cutoff.yaml")
+    assert len(g.points) == 30
+    launches = sweep.validate(g)
+    wc = np.linspace(0.3, 1.0, 15)
+    picked = [launches[15 + 0], launches[15 + 6]]  # q0 = 5e-7 l_rel, w_c / w_L = 0.3 and 0.6
+    rows = sweep.run_serial(picked)
+    ref = study(wc[[0, 6]], 5e-7, t_final_s=2000.0)
+    assert [r.overrides["ground_mirror.cutoff_ratio"] for r in rows] == list(wc[[0, 6]])
+    assert [r.delta_v_over_c for r in rows] == list(ref["delta_v_over_c"])
+    assert [r.peak_temperature_K for r in rows] == list(ref["peak_T_K"])

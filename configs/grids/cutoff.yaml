@@ -9,5 +9,5 @@ set:
   solver.rtol: 1.0e-8
 thermal: {model: band, variant: nominal}
 grid:
-  launch.q0_m: [6.348531003954581e10, 6.348531003954581e7]   # 5e-4 and 5e-7 l_rel (l_rel = M c^3 / P0)
+  launch.q0_m: [6.348531003954581e+10, 6.3485310039545804e+07]   # 5e-4 and 5e-7 l_rel (l_rel = M c^3 / P0)
   ground_mirror.cutoff_ratio: {start: 0.3, stop: 1.0, num: 15}

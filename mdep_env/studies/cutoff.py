@@ -1,46 +1,53 @@
 """The seed's cut-off study: Delta v / c and peak sail temperature against the M_DE cut-off w_c / w_L.
 
-``mdep cutoff-study [--out cutoff.png] [--points 15] [--t-final 2000] [--variant nominal|low]``
+``mdep cutoff-study [--out cutoff.png] [--points 15] [--t-final 2000] [--variant nominal|low] [--ray | --address ADDR]``
 
 Two launches of the seed's spectra figure (q0 = 5e-4 l_rel and 5e-7 l_rel),
 a sail of d_S = 10 m (sigma = 3 g/m^2, so m_S = 0.236 kg), P0 = 50 GW,
 convention "einstein", Gaussian optimal focus, b = 0.9, and the seed's simplified
 band thermal model (reflection band w >= w_L/2 in the sail frame, absorptance 1e-5
-in band and 0.9 below it; see docs/thermal.md).
+in band and 0.9 below it; see docs/thermal.md). The launches are an ``mdep sweep`` grid
+(:mod:`mdep_env.sweep`): a serial loop by default, Ray tasks with ``--ray`` (embedded) or
+``--address`` (a cluster), with the same numbers either way.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from mdep_env.physics.cavity import Simulator
-from mdep_env.physics.sail_thermal import thermal_for_scenario
 from mdep_env.scenario import load_scenario
+from mdep_env.sweep import Grid, Launch, LaunchResult, run_serial, validate
 
 D_SAIL_M = 10.0
 SIGMA = 3e-3
 
 
 def study(cutoffs: np.ndarray, q0_over_lrel: float, t_final_s: float, variant: str = "nominal",
-          convention: str = "einstein") -> dict[str, np.ndarray]:
-    """Delta v / c and peak temperature (K) for each cut-off ratio."""
+          convention: str = "einstein",
+          runner: Callable[[Sequence[Launch]], list[LaunchResult]] = run_serial) -> dict[str, np.ndarray]:
+    """Delta v / c and peak temperature (K) for each cut-off ratio.
+
+    ``runner`` runs the grid's launches: :func:`mdep_env.sweep.run_serial` or :func:`mdep_env.sweep.run_ray`.
+    """
     m_s = SIGMA * math.pi * D_SAIL_M**2 / 4.0
     base = load_scenario("seed", {"sail.mass_kg": m_s, "model.convention": convention,
                                   "launch.t_final_s": t_final_s, "solver.rtol": 1e-8})
     base = base.replace({"launch.q0_m": q0_over_lrel * base.l_rel_m})
     data = base.to_dict()
     data["thermal"] = {"model": "band", "variant": variant}
-    dv, tpk = [], []
-    for wc in cutoffs:
-        s = load_scenario(data, {"ground_mirror.cutoff_ratio": float(wc)})
-        th = thermal_for_scenario(s)
-        r = Simulator(s, record=None, thermal=th.table, sail=th.mirror).run()
-        dv.append(r.delta_v_over_c)
-        tpk.append(r.peak_temperature_K)
-    return {"cutoff_ratio": np.asarray(cutoffs), "delta_v_over_c": np.array(dv), "peak_T_K": np.array(tpk)}
+    key = "ground_mirror.cutoff_ratio"
+    grid = Grid(base=data, points=[{key: float(wc)} for wc in cutoffs], keys=[key])
+    rows = runner(validate(grid))
+    for r in rows:
+        if r.error:
+            raise RuntimeError(f"cut-off study: launch w_c / w_L = {r.overrides[key]} failed: {r.error}")
+    return {"cutoff_ratio": np.asarray(cutoffs), "delta_v_over_c": np.array([r.delta_v_over_c for r in rows]),
+            "peak_T_K": np.array([r.peak_temperature_K for r in rows])}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,7 +56,31 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--points", type=int, default=15)
     p.add_argument("--t-final", type=float, default=2000.0, help="launch duration, s")
     p.add_argument("--variant", choices=("nominal", "low"), default="nominal")
+    p.add_argument("--ray", action="store_true", help="run the launches as Ray tasks on an embedded Ray instance")
+    p.add_argument("--address", default=None, help="run them on a Ray cluster: auto, HOST:PORT or ray://HOST:PORT")
     a = p.parse_args(argv)
+    runner, started = run_serial, False
+    if a.ray or a.address:
+        from functools import partial
+
+        from mdep_env.sweep import GridError, run_ray, start_ray
+
+        try:
+            started = start_ray(a.address)
+        except GridError as exc:
+            print(f"mdep cutoff-study: {exc}", file=sys.stderr)
+            return 2
+        runner = partial(run_ray, progress=False)
+    try:
+        return _figure(a, runner)
+    finally:
+        if started:
+            import ray
+
+            ray.shutdown()
+
+
+def _figure(a: argparse.Namespace, runner) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -60,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| q0 / l_rel | w_c / w_L | Delta v / c | peak T (K) |")
     print("|---|---|---|---|")
     for q0 in (5e-4, 5e-7):
-        res = study(wc, q0, a.t_final, a.variant)
+        res = study(wc, q0, a.t_final, a.variant, runner=runner)
         for w, d, t in zip(res["cutoff_ratio"], res["delta_v_over_c"], res["peak_T_K"], strict=True):
             print(f"| {q0:.0e} | {w:.3f} | {d:.6f} | {t:.0f} |")
         ax1.plot(wc, res["delta_v_over_c"], "o-", label=f"q0 = {q0:g} l_rel")
