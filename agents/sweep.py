@@ -355,7 +355,7 @@ def run_trial(
     return final
 
 
-def _tune_trial(config: dict[str, Any], spec: SweepSpec, runs_dir: str) -> None:
+def trial(config: dict[str, Any], spec: SweepSpec, runs_dir: str) -> None:
     """The Tune trainable: one :func:`run_trial`, reported with tune.report and checkpoints."""
     import ray
     from ray import tune
@@ -409,7 +409,7 @@ def run_sweep(
     if not resume and exp.exists():
         raise SweepError(f"{exp} exists: continue it with --resume, or choose another --out")
     trainable = tune.with_resources(
-        tune.with_parameters(_tune_trial, spec=spec, runs_dir=str(outp / "runs")), {"cpu": spec.cpus_per_trial}
+        tune.with_parameters(trial, spec=spec, runs_dir=str(outp / "runs")), {"cpu": spec.cpus_per_trial}
     )
     started = start_ray(address, num_cpus)
     try:

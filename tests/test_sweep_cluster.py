@@ -25,17 +25,18 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def cluster():
     """Two raylets (1 CPU each) on one GCS, all on 127.0.0.1; stopped whatever happens."""
-    # in every Ray process's environment (the raylets inherit this process's): keeps Ray on loopback
-    os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
-    c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
-    try:
-        c.add_node(num_cpus=1)
-        c.wait_for_nodes()
-        ray.init(address=c.address, log_to_driver=False)
-        yield c
-    finally:
-        ray.shutdown()
-        c.shutdown()
+    with pytest.MonkeyPatch.context() as mp:
+        # in every Ray process's environment (the raylets inherit this process's): keeps Ray on loopback
+        mp.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+        try:
+            c.add_node(num_cpus=1)
+            c.wait_for_nodes()
+            ray.init(address=c.address, log_to_driver=False)
+            yield c
+        finally:
+            ray.shutdown()
+            c.shutdown()
 
 
 def _node_ids() -> set[str]:
@@ -78,7 +79,7 @@ def test_agents_sweep_two_nodes_equals_serial(cluster, tmp_path):
     assert nodes == _node_ids(), "the two trials ran on the two nodes"
     assert (tmp_path / "sweep" / "results.md").exists() and (tmp_path / "sweep" / "results.json").exists()
     spec = asweep.load_sweep(cfg)
-    grid = tune.Tuner.restore(str(tmp_path / "sweep" / "tune" / "tiny"), asweep._tune_trial).get_results()
+    grid = tune.Tuner.restore(str(tmp_path / "sweep" / "tune" / "tiny"), asweep.trial).get_results()
     assert len(grid) == 2
     for r in grid:
         run_dir = Path(r.metrics["run_dir"])
@@ -134,7 +135,7 @@ def test_interrupted_sweep_resumes_without_rerunning(cluster, tmp_path):
     assert len(again) == 1
     assert {k: again[0]["metrics"][k] for k in ours} == {k: done["metrics"][k] for k in ours}
     assert (marker.stat().st_mtime_ns, (done_dir / "model.zip").stat().st_mtime_ns) == stamp, "trial 1 was rerun"
-    grid = tune.Tuner.restore(str(out / "tune" / "resume"), asweep._tune_trial).get_results()
+    grid = tune.Tuner.restore(str(out / "tune" / "resume"), asweep.trial).get_results()
     finished_first = [r for r in grid if r.metrics["run_dir"] == str(done_dir)]
     # its reports at 128 and 256 steps and the final one, not repeated
     assert [m["timesteps"] for m in _reports_of(finished_first[0])] == [128, 256, 256]
