@@ -396,9 +396,10 @@ def run_sweep(
 
     ``callbacks``: Ray Tune callbacks (``ray.tune.Callback``) added to the run.
     """
-    from ray import tune
+    from mdep_env.sweep import prepare_embedded, start_ray
 
-    from mdep_env.sweep import start_ray
+    prepare_embedded(address)  # before Ray is imported
+    from ray import tune
 
     spec = load_sweep(config)
     outp = Path(out or Path("runs") / "sweeps" / spec.name).resolve()
@@ -532,6 +533,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
     ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of the embedded Ray instance (default: all)")
     a = ap.parse_args(argv)
+    from mdep_env.sweep import prepare_embedded
+
+    prepare_embedded(a.address)  # before Ray is imported
     try:
         import ray  # noqa: F401
     except ImportError:

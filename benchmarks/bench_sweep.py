@@ -6,9 +6,13 @@ The grid is ``--launches`` copies of the seed protocol (configs/scenarios/seed.y
 validated once, then run alternately by the serial loop (``mdep sweep --serial``'s
 :func:`mdep_env.sweep.run_serial`) and as Ray tasks (:func:`mdep_env.sweep.run_ray`, what ``mdep sweep``
 runs) on one embedded Ray instance with ``--num-cpus`` CPUs, after a warm-up of both (worker start,
-JIT cache load). Printed per round: both wall times and their ratio; then the median and range of the
-ratio, the overhead per launch beyond perfect scaling, (T_ray - T_serial / n_cpus) / N, the round trip
-of an empty Ray task, and the machine's load average (the figures are only as quiet as the machine).
+JIT cache load). Ray runs its workers at niceness 15 (its ``worker_niceness``); on a machine shared with
+other jobs that alone would favour the serial loop, so this process takes the workers' niceness first and
+both compete equally with the rest of the machine (on a quiet machine it changes nothing).
+Printed per round: both wall times and their ratio; then the median and range of the ratio, the
+overhead per launch beyond perfect scaling, (T_ray - T_serial / n_cpus) / N, the median Simulator.run
+time in the loop and in a worker, the round trip of an empty Ray task, and the machine's load average
+(the figures are only as quiet as the machine).
 """
 
 from __future__ import annotations
@@ -38,12 +42,17 @@ def main(argv: list[str] | None = None) -> int:
     import ray
 
     try:
+        worker_nice = ray.get(ray.remote(lambda: os.nice(0)).remote())
+        own = os.nice(0)
+        if worker_nice > own:
+            os.nice(worker_nice - own)
+        print(f"niceness: Ray workers {worker_nice}, this process (the serial loop) {os.nice(0)}")
         sweep.run_serial(launches[:2])  # JIT compilation (or cache load) in this process
         sweep.run_ray(launches[: 4 * a.num_cpus], progress=False)  # workers started, their JIT warm
         (ref,) = sweep.run_serial(launches[:1])
         print("| round | serial (s) | Ray tasks (s) | serial / Ray |")
         print("|---|---|---|---|")
-        ratios, t_ser, t_ray = [], [], []
+        ratios, t_ser, t_ray, run_ser, run_ray = [], [], [], [], []
         for i in range(a.rounds):
             t = time.perf_counter()
             ser = sweep.run_serial(launches)
@@ -53,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
             t_ray.append(time.perf_counter() - t)
             assert all(r.same_physics(ref) for r in ser + par), "a launch's numbers changed"
             ratios.append(t_ser[-1] / t_ray[-1])
+            run_ser += [r.wall_time_s for r in ser]
+            run_ray += [r.wall_time_s for r in par]
             print(f"| {i + 1} | {t_ser[-1]:.2f} | {t_ray[-1]:.2f} | {ratios[-1]:.2f} |")
         nodes = {r.node_id for r in par}
         noop = ray.remote(lambda: None)
@@ -69,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"serial: {1e3 * statistics.median(t_ser) / n:.1f} ms per launch (median round)")
     print(f"overhead per launch beyond perfect scaling on {a.num_cpus} CPUs: median {1e3 * statistics.median(over):.2f} ms "
           f"(range {1e3 * min(over):.2f} - {1e3 * max(over):.2f} ms)")
+    print(f"Simulator.run per launch (median): {1e3 * statistics.median(run_ser):.1f} ms in the serial loop, "
+          f"{1e3 * statistics.median(run_ray):.1f} ms in a Ray worker; Ray wall x CPUs / launches: "
+          f"{1e3 * statistics.median(t_ray) * a.num_cpus / n:.1f} ms")
     print(f"empty Ray task round trip: {1e3 * t_noop / n:.2f} ms per task ({n} tasks at once)")
     print(f"every launch gave the same numbers serially and on Ray; Ray nodes used: {len(nodes)}")
     print(f"load average (1, 5, 15 min): before {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}, "

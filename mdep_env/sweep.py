@@ -63,6 +63,8 @@ __all__ = [
     "Launch",
     "LaunchResult",
     "load_grid",
+    "prepare_embedded",
+    "ray_node_addresses",
     "run_launch",
     "run_ray",
     "run_serial",
@@ -317,13 +319,10 @@ def run_launch(launch: Launch) -> LaunchResult:
 
 
 def _node_id() -> str:
-    try:
-        import ray
-
-        if ray.is_initialized():
-            return ray.get_runtime_context().get_node_id()
-    except ImportError:
-        pass
+    """The Ray node running this launch, or the host name outside Ray (Ray is not imported for that)."""
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        return ray.get_runtime_context().get_node_id()
     return platform.node()
 
 
@@ -346,16 +345,27 @@ def run_serial(launches: Sequence[Launch], progress: bool = False) -> list[Launc
     return out
 
 
+def prepare_embedded(address: str | None) -> None:
+    """Without ``address``: set ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` (unless the user set it). Call before importing Ray.
+
+    On Linux, Ray 2.61 otherwise registers the machine's external interface address even for an embedded
+    instance; an embedded sweep needs no network (machines that allow loopback traffic only cannot run it
+    otherwise). Ray reads the variable when it is imported, so this must run first. With ``address`` the
+    cluster's own settings are left alone.
+    """
+    if address is None:
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+
+
 def start_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
     """Connect to Ray; return True when this call started it (the caller then shuts it down).
 
-    Without ``address`` Ray starts embedded with ``num_cpus`` CPUs (default: all) and no dashboard.
-    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is set first (unless the user set it): on Linux, Ray 2.61
-    otherwise registers the machine's external interface address for the embedded node too, and an
-    embedded sweep needs no network (machines that allow loopback traffic only cannot start it at all).
-    With ``address`` (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``) the cluster's own settings are left
-    alone. A process already connected keeps its connection.
+    Without ``address`` Ray starts embedded with ``num_cpus`` CPUs (default: all) and no dashboard, on
+    loopback (:func:`prepare_embedded`; a warning names the address if Ray was imported too early to bind
+    there). With ``address`` (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``) it attaches to that cluster.
+    A process already connected keeps its connection.
     """
+    prepare_embedded(address)
     try:
         import ray
     except ImportError:
@@ -363,11 +373,21 @@ def start_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
     if ray.is_initialized():
         return False
     if address is None:
-        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
         ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
+        ip = ray.util.get_node_ip_address()
+        if ip != "127.0.0.1":
+            print(f"warning: the embedded Ray instance registered {ip}, not 127.0.0.1: Ray was imported before "
+                  "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 was set (set it in the environment)", file=sys.stderr)
     else:
         ray.init(address=address, log_to_driver=False)
     return True
+
+
+def ray_node_addresses() -> list[str]:
+    """The addresses of the connected Ray cluster's live nodes."""
+    import ray
+
+    return sorted({n["NodeManagerAddress"] for n in ray.nodes() if n["Alive"]})
 
 
 def run_ray(
@@ -471,6 +491,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = Path(a.out) if a.out else Path("out") / f"sweep-{Path(a.grid).stem}"
     t0 = time.perf_counter()
+    where = " serially"
     if a.serial:
         results = run_serial(launches, progress=not a.no_progress)
     else:
@@ -480,6 +501,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mdep sweep: {exc}", file=sys.stderr)
             return 2
         try:
+            where = f" on Ray nodes at {', '.join(ray_node_addresses())}"
             results = run_ray(launches, grid.cpus_per_launch, progress=not a.no_progress)
         finally:
             if started:
@@ -491,7 +513,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = [r for r in results if r.error]
     for r in failed:
         print(f"mdep sweep: launch {r.index} ({_label(grid.keys, r.overrides)}) failed: {r.error}", file=sys.stderr)
-    print(f"{len(results)} launches in {wall:.1f} s; wrote {', '.join(str(x) for x in paths)}")
+    print(f"{len(results)} launches{where} in {wall:.1f} s; wrote {', '.join(str(x) for x in paths)}")
     return 1 if failed else 0
 
 

@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+# Ray reads this when imported: in this process and every Ray process it starts, it keeps Ray on 127.0.0.1
+os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
 ray = pytest.importorskip("ray")
 
 from ray import tune  # noqa: E402
@@ -25,18 +27,15 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def cluster():
     """Two raylets (1 CPU each) on one GCS, all on 127.0.0.1; stopped whatever happens."""
-    with pytest.MonkeyPatch.context() as mp:
-        # in every Ray process's environment (the raylets inherit this process's): keeps Ray on loopback
-        mp.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-        c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
-        try:
-            c.add_node(num_cpus=1)
-            c.wait_for_nodes()
-            ray.init(address=c.address, log_to_driver=False)
-            yield c
-        finally:
-            ray.shutdown()
-            c.shutdown()
+    c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    try:
+        c.add_node(num_cpus=1)
+        c.wait_for_nodes()
+        ray.init(address=c.address, log_to_driver=False)
+        yield c
+    finally:
+        ray.shutdown()
+        c.shutdown()
 
 
 def _node_ids() -> set[str]:
@@ -50,6 +49,7 @@ def test_mdep_sweep_two_nodes_equals_serial(cluster):
     assert not msweep.start_ray(cluster.address)  # already connected: the connection is kept
     on_ray = msweep.run_ray(launches, grid.cpus_per_launch, progress=False)
     assert len(_node_ids()) == 2
+    assert msweep.ray_node_addresses() == ["127.0.0.1"]  # both raylets on loopback
     assert {r.node_id for r in on_ray} == _node_ids(), "both nodes ran launches"
     assert not any(r.error for r in on_ray)
     serial = msweep.run_serial(launches)

@@ -28,6 +28,8 @@ def test_embedded_default_works_out_of_the_box_and_equals_serial(tmp_path):
     on_ray = subprocess.run([*cmd, "--num-cpus", "2", "--out", str(tmp_path / "ray")], env=env,
                             capture_output=True, text=True, timeout=600)
     assert on_ray.returncode == 0, on_ray.stderr[-2000:]
+    assert "8 launches on Ray nodes at 127.0.0.1 in" in on_ray.stdout  # embedded, bound to loopback
+    assert "warning" not in on_ray.stderr
     serial = subprocess.run([*cmd, "--serial", "--out", str(tmp_path / "serial")], env=env,
                             capture_output=True, text=True, timeout=600)
     assert serial.returncode == 0, serial.stderr[-2000:]
