@@ -52,7 +52,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.train import AGENT_DEFAULTS, ZOO_KEYS, _eval_dict, load_config
+from agents.literals import parse_kwargs
+from agents.train_config import AGENT_DEFAULTS, ZOO_KEYS, load_config
 
 __all__ = ["SweepError", "SweepSpec", "aggregate", "load_sweep", "run_sweep", "run_trial", "search_space", "train_run"]
 
@@ -253,11 +254,11 @@ def train_run(config: Path, run_dir: Path, callback, resume: Path | None = None)
 def _eval_env(spec: SweepSpec, data: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
     """The held-out evaluation's env id and gym.make keyword arguments (the training env's env_kwargs)."""
     env_id = spec.evaluation["env"] or (data.get("agents") or {}).get("eval_env") or spec.env_id
-    return env_id, dict(_eval_dict(data[spec.env_id].get("env_kwargs")) or {})
+    return env_id, parse_kwargs(data[spec.env_id].get("env_kwargs"), "env_kwargs")
 
 
 def evaluate_folder(folder: Path, spec: SweepSpec, data: Mapping[str, Any]) -> dict[str, Any]:
-    """Run the held-out episodes of the policy in ``folder`` (model.zip, vecnormalize.pkl, config.yaml)."""
+    """Run the held-out episodes of the policy in ``folder`` (model.zip, vecnormalize.npz, config.yaml)."""
     from agents.evaluate import evaluate
     from agents.policy import PPOPolicy
 
@@ -275,12 +276,14 @@ def evaluate_folder(folder: Path, spec: SweepSpec, data: Mapping[str, Any]) -> d
 
 
 def _snapshot(model, run_dir: Path) -> Path:
-    """model.zip, vecnormalize.pkl and config.yaml of the current model in a new temporary folder."""
+    """model.zip, vecnormalize.npz and config.yaml of the current model in a new temporary folder."""
     d = Path(tempfile.mkdtemp(prefix="sweep-ckpt-"))
     model.save(d / "model.zip")
     vn = model.get_vec_normalize_env()
     if vn is not None:
-        vn.save(str(d / "vecnormalize.pkl"))
+        from agents.artifacts import NormalizationStats
+
+        NormalizationStats.from_vecnormalize(vn).save(d / "vecnormalize.npz")
     shutil.copy(run_dir / "config.yaml", d / "config.yaml")
     return d
 
@@ -324,7 +327,7 @@ def run_trial(
         Called at every evaluation with the metrics and a folder holding the model to checkpoint
         (``tune.report`` in a sweep; a list's append for a serial run).
     resume_from : path, optional
-        A checkpoint folder of this trial (model.zip, vecnormalize.pkl) to continue from.
+        A checkpoint folder of this trial (model.zip, vecnormalize.npz) to continue from.
 
     Returns
     -------
@@ -339,7 +342,7 @@ def run_trial(
         yaml.safe_dump(data, fh, sort_keys=False)
     resume = None
     if resume_from is not None:
-        # agents.train resumes from model.zip with vecnormalize.pkl beside it
+        # agents.train resumes from model.zip with vecnormalize.npz beside it
         keep = run_dir / "resumed_from"
         shutil.rmtree(keep, ignore_errors=True)
         shutil.copytree(resume_from, keep)
@@ -365,7 +368,7 @@ def trial(config: dict[str, Any], spec: SweepSpec, runs_dir: str) -> None:
     def report(metrics: dict, folder: Path) -> None:
         ckpt = Path(tempfile.mkdtemp(prefix="sweep-tune-"))
         try:
-            for name in ("model.zip", "vecnormalize.pkl", "config.yaml"):
+            for name in ("model.zip", "vecnormalize.npz", "config.yaml"):
                 if (folder / name).exists():
                     shutil.copy(folder / name, ckpt / name)
             tune.report({**metrics, "node_id": node}, checkpoint=tune.Checkpoint.from_directory(str(ckpt)))

@@ -83,7 +83,7 @@ def test_agents_sweep_two_nodes_equals_serial(cluster, tmp_path):
     assert len(grid) == 2
     for r in grid:
         run_dir = Path(r.metrics["run_dir"])
-        for f in ("model.zip", "vecnormalize.pkl", "config.yaml", "meta.json", "evaluations.npz", "learning_curve.png"):
+        for f in ("model.zip", "vecnormalize.npz", "config.yaml", "meta.json", "evaluations.npz", "learning_curve.png"):
             assert (run_dir / f).exists(), f
         reports: list[dict] = []
         asweep.run_trial(spec, r.config, tmp_path / "serial" / run_dir.name, lambda m, _f, out=reports: out.append(m))
