@@ -158,6 +158,8 @@ class ReferenceResult:
     and ideal mirrors."""
     n_created: int
     """Number of components created (ever carried power)."""
+    n_alive: int
+    """Components carrying power at the sail at t_final (left limit)."""
     sink_front_s: float
     """Arrival time of the first front that was not created (nan if none arrived)."""
     event_times_s: np.ndarray
@@ -206,6 +208,10 @@ class _History:
         self.t[0] = t0
         self.y[0] = y0
         self.n = 1
+        # the same history as plain floats for the hot q_beta lookups: node times, and per
+        # interval (t0, t1, q0, q1, q'0, q'1, beta0, beta1, beta'0, beta'1)
+        self.t_list = [float(t0)]
+        self.motion: list[tuple[float, ...]] = []
 
     def append(self, t1: float, y1: np.ndarray, d_start: np.ndarray, d_end: np.ndarray) -> None:
         if self.n == len(self.t):
@@ -220,6 +226,11 @@ class _History:
         self.t[i + 1] = t1
         self.y[i + 1] = y1
         self.n += 1
+        y0 = self.y[i]
+        self.motion.append((float(self.t[i]), float(t1), float(y0[IQ]), float(y1[IQ]), float(d_start[IQ]),
+                            float(d_end[IQ]), float(y0[IB]), float(y1[IB]), float(d_start[IB]),
+                            float(d_end[IB])))
+        self.t_list.append(float(t1))
 
     @property
     def t_end(self) -> float:
@@ -247,12 +258,13 @@ class _History:
         """q(tau), q'(tau) from the q interpolant, and beta(tau) from the beta interpolant."""
         if self.n == 1:
             return float(self.y[0, IQ]), C * float(self.y[0, IB]), float(self.y[0, IB])
-        i = self._interval(tau)
-        t0, t1 = float(self.t[i]), float(self.t[i + 1])
-        q, dq = _hermite(t0, t1, float(self.y[i, IQ]), float(self.y[i + 1, IQ]),
-                         float(self.d_start[i, IQ]), float(self.d_end[i, IQ]), tau)
-        b, _ = _hermite(t0, t1, float(self.y[i, IB]), float(self.y[i + 1, IB]),
-                        float(self.d_start[i, IB]), float(self.d_end[i, IB]), tau)
+        tl = self.t_list
+        if tau > tl[-1] * (1.0 + 1e-15) + 1e-300 or tau < tl[0]:
+            raise ValueError(f"history queried at t = {tau!r} outside [{tl[0]}, {tl[-1]}]")
+        i = min(max(bisect.bisect_right(tl, tau) - 1, 0), len(tl) - 2)
+        t0, t1, q0, q1, dq0, dq1, b0, b1, db0, db1 = self.motion[i]
+        q, dq = _hermite(t0, t1, q0, q1, dq0, dq1, tau)
+        b, _ = _hermite(t0, t1, b0, b1, db0, db1, tau)
         return q, dq, b
 
 
@@ -318,13 +330,16 @@ class _Front:
 
 class _Solver:
     def __init__(self, *, mass_kg, q0_m, beta0, t_final_s, omega_L_rad_s, laser_power_W, sail_RA,
-                 ground_R, f_up, f_down, k, delay, dt_s, power_tol, ground_breaks_s,
+                 ground_R, f_up, f_down, k, delay, dt_s, round_trip_fraction, power_tol, ground_breaks_s,
                  laser_power_max_W) -> None:
         if delay not in ("exact", "approx"):
             raise ValueError("delay must be 'exact' or 'approx'")
         if not (dt_s > 0 and t_final_s > 0 and q0_m > 0 and mass_kg > 0):
             raise ValueError("dt_s, t_final_s, q0_m and mass_kg must be > 0")
-        if dt_s >= 2.0 * q0_m / C:
+        if round_trip_fraction is not None and not 0.0 < round_trip_fraction <= 0.5:
+            raise ValueError(f"round_trip_fraction = {round_trip_fraction!r} is out of range; allowed (0, 0.5]")
+        first = dt_s if round_trip_fraction is None else min(dt_s, round_trip_fraction * 2.0 * q0_m / C)
+        if first >= 2.0 * q0_m / C:
             raise ValueError("dt_s must be shorter than the first round trip 2 q0 / c")
         self.M = float(mass_kg)
         self.q0 = float(q0_m)
@@ -339,6 +354,8 @@ class _Solver:
         self.k = k
         self.exact = delay == "exact"
         self.dt = float(dt_s)
+        self.rtf = round_trip_fraction
+        self.scale = float(first)  # time scale of the tolerances: the first step, s
         self.power_tol = float(power_tol)
         self.breaks = sorted(float(b) for b in ground_breaks_s)
         if power_tol > 0:
@@ -361,7 +378,7 @@ class _Solver:
         """Departure time tau(s) of the light arriving at s after a round trip; None if < 0."""
         # A front is located to ~1e-15 relative: a component standing on its own front
         # (tau = -1e-16) is taken to exist.
-        tol = 1e-13 * max(abs(s), self.dt)
+        tol = 1e-13 * max(abs(s), self.scale)
         if not self.exact:
             tau = s - 2.0 * q_s / (C * (1.0 + beta_s))
             return max(tau, 0.0) if tau >= -tol else None
@@ -477,7 +494,8 @@ class _Solver:
             for level in range(j, -1, -1):
                 idx = j - level  # component index of this light at s_level
                 if alive:
-                    gain = gain_up * factor(("FU", j, level), self.f_up, q_list[level], w)
+                    t_g = ground_time(("FU", j, level), s_list[level] - q_list[level] / C, 2)
+                    gain = gain_up * factor(("FU", j, level), self.f_up, q_list[level], w, t_g)
                     dropped = decide(("drop", j, level),
                                      idx == sink_index or (self.P_thr > 0.0 and PL * gain < self.P_thr))
                 if level == 0:
@@ -542,9 +560,15 @@ class _Solver:
         return _Evaluation(deriv, comps, force, D ** (self.k - 1) * absorbed_sail, tuple(raw))
 
     # ------------------------------------------------------------------ RK4
+    def nominal_step(self, q: float) -> float:
+        """The prescribed step at sail distance q: dt_s, or a fixed fraction of the round trip 2q/c."""
+        if self.rtf is None:
+            return self.dt
+        return min(self.dt, self.rtf * 2.0 * q / C)
+
     def offset(self, t: float, h: float) -> float:
         """How far inside a step its end stages are evaluated (one-sided limits)."""
-        return min(1e-11 * max(abs(t), self.dt), 0.25 * h)
+        return min(1e-11 * max(abs(t), self.scale), 0.25 * h)
 
     def step(self, t: float, y: np.ndarray, h: float, start_offset: float) -> _Trial:
         """One classical RK4 step from (t, y) over h."""
@@ -592,11 +616,12 @@ def reference_launch(
     laser_power_W: Callable[[float], float],
     sail_RA: Callable[[float], tuple[float, float]],
     ground_R: Callable[[float, float], float],
-    f_up: Callable[[float, float], float] = lambda q, w: 1.0,
+    f_up: Callable[[float, float, float], float] = lambda q, w, t_g: 1.0,
     f_down: Callable[[float, float], float] = lambda q, w: 1.0,
     k: int = 2,
     delay: str = "exact",
     dt_s: float,
+    round_trip_fraction: float | None = None,
     power_tol: float = 0.0,
     beta0: float = 0.0,
     ground_breaks_s: Sequence[float] = (),
@@ -613,10 +638,15 @@ def reference_launch(
     laser_power_W : P_L(t_e), laser power emitted at ground time t_e >= -q0/c.
     sail_RA : (R_S, A_S) of the sail at a sail-frame angular frequency.
     ground_R : R_DE(omega_lab, t_m) of M_DE, fill factor b included (0 for DEP).
-    f_up, f_down : diffraction fractions F_up(q, omega), F_down(q, omega).
+    f_up : diffraction fraction F_up(q, omega, t_g) of light that left x = 0 at ground time
+        t_g (the emitter's focus is set then) and meets the sail at distance q.
+    f_down : diffraction fraction F_down(q, omega) of light the sail reflects at distance q.
     k : power exponent of the reflection on the sail (2 "einstein", 1 "seed").
     delay : "exact" (c Delta = q(t - Delta) + q(t)) or "approx" (Delta = 2q/(c + q')).
     dt_s : RK4 step; must be shorter than the shortest round trip.
+    round_trip_fraction : if given, the step at sail distance q is
+        min(dt_s, round_trip_fraction * 2 q / c): a prescribed (not error-controlled)
+        step that grows with the round trip; halving it halves every step.
     power_tol : light with P_i < power_tol * max P_L is dropped (booked), and a
         component whose front gain is below power_tol is not created.
     beta0 : initial velocity (the sail is force-free before t = 0).
@@ -638,7 +668,7 @@ def reference_launch(
     wall = time.perf_counter()
     s = _Solver(mass_kg=mass_kg, q0_m=q0_m, beta0=beta0, t_final_s=t_final_s, omega_L_rad_s=omega_L_rad_s,
                 laser_power_W=laser_power_W, sail_RA=sail_RA, ground_R=ground_R, f_up=f_up, f_down=f_down,
-                k=k, delay=delay, dt_s=dt_s, power_tol=power_tol, ground_breaks_s=ground_breaks_s,
+                k=k, delay=delay, dt_s=dt_s, round_trip_fraction=round_trip_fraction, power_tol=power_tol, ground_breaks_s=ground_breaks_s,
                 laser_power_max_W=laser_power_max_W)
     T = s.T
     hist = s.hist
@@ -646,7 +676,7 @@ def reference_launch(
     y = hist.y[0].copy()
 
     # Component 0 is created at t = 0 if the laser light reaches the sail at all.
-    e0 = s.evaluate(s.offset(0.0, s.dt), y[IQ], y[IB], n_eval=1)
+    e0 = s.evaluate(s.offset(0.0, s.scale), y[IQ], y[IB], n_eval=1)
     if e0.comps and e0.comps[0].gain > 0.0:
         s.n_created = 1
     else:
@@ -672,13 +702,13 @@ def reference_launch(
 
     def reached(f: _Front, t_now: float, y_now: np.ndarray) -> bool:
         g, dg = s.g_front(f, t_now, y_now[IQ], y_now[IB])
-        return g >= -1e-14 * max(abs(t_now), s.dt) * max(dg, 1e-300)
+        return g >= -1e-14 * max(abs(t_now), s.scale) * max(dg, 1e-300)
 
     def process_front(f: _Front, t_now: float, y_now: np.ndarray) -> None:
         """Book that the solver stands on front f; schedule what follows from it."""
         if f.creates >= 0:
             i = f.creates
-            e = s.evaluate(t_now + s.offset(t_now, s.dt), y_now[IQ], y_now[IB], n_eval=i + 1)
+            e = s.evaluate(t_now + s.offset(t_now, s.scale), y_now[IQ], y_now[IB], n_eval=i + 1)
             comp = e.comps[i] if len(e.comps) > i else None
             if comp is not None and comp.gain > 0.0 and comp.gain >= s.power_tol:
                 s.n_created = i + 1
@@ -708,7 +738,7 @@ def reference_launch(
             fronts.remove(f)
             process_front(f, t, y)
 
-        trial = s.step(t, y, min(s.dt, T - t), start_offset)
+        trial = s.step(t, y, min(s.nominal_step(float(y[IQ])), T - t), start_offset)
 
         # 1. The earliest front inside the trial step: land on it by Newton on the step length.
         landing: _Front | None = None
@@ -764,10 +794,10 @@ def reference_launch(
         y = trial.y1
         start_offset = 0.0
         if switched:
-            start_offset = 3.0 * s.offset(t, s.dt)
+            start_offset = 3.0 * s.offset(t, s.scale)
             # A retaken step can stop a hair (~1e-9 s) before the switch, which is then found
             # again: one event, and one chain of successors, per switch.
-            if not event_times or t - event_times[-1] > 1e-6 * s.dt:
+            if not event_times or t - event_times[-1] > 1e-6 * s.scale:
                 event_times.append(t)
                 fronts.append(_Front("succ", t, y[IQ], level=1))
         elif landing is not None:
@@ -848,6 +878,7 @@ def reference_launch(
         in_flight_down_J=in_flight_down,
         ledger_residual_J=emitted - booked,
         n_created=s.n_created,
+        n_alive=sum(1 for P, _ in node_comps[-1] if P > 0.0),
         sink_front_s=sink_front[0] if sink_front else float("nan"),
         event_times_s=np.array(event_times),
         n_steps=n_steps,

@@ -244,7 +244,7 @@ def lossy(dt_s, power_tol=0.0):
     step at ground time 1 s."""
     phi, dd = 2.0, 406.0  # phi and d_S * d_DE [m^2]: F_up = 0.989 at q0, 0.245 at 4 q0
 
-    def F(q, w):
+    def F(q, w, t_g=0.0):
         return 1.0 - math.exp(-0.5 * (dd * w / (4.0 * phi * C * q)) ** 2)
 
     return cavity(dt_s, laser_power_W=lambda te: P0 if te < 1.0 else 0.5 * P0, ground_breaks_s=[1.0],

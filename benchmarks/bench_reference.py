@@ -1,0 +1,107 @@
+"""The fast path against the independent reference solver on the real protocol; prints tables, not a test.
+
+    python benchmarks/bench_reference.py            # everything (about an hour on a shared core)
+    python benchmarks/bench_reference.py --quick    # the randomised launches only (minutes)
+
+Cases: the seed protocol (configs/scenarios/seed.yaml: t_F = 500 s, 50 GW, exact delay) under
+both conventions, and the randomised launches of
+:func:`mdep_env.physics.reference_scenario.randomised_launch` (laser / cut-off / focus schedules
+set over intervals, lossy and band mirrors, optimal and commanded focus, both delays).
+
+Table 1, per case: Delta v / c of each code and their relative difference; the largest ledger
+term difference (fraction of the emitted energy) and its term; alive and created components
+(fast / reference); the live components' largest differences in frequency (relative), in power
+(fraction of the total power at the sail) and in power per component (relative); wall times.
+Table 2: every ledger term's difference, per case. Table 3: the reference's own convergence
+(its step, a fixed fraction r of the round trip, halved): |Delta v(r) - Delta v(r/2)| / Delta v,
+the observed order, and the fast path's distance to the finest reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from mdep_env.physics.reference_scenario import (  # noqa: E402
+    LEDGER_TERMS,
+    Comparison,
+    compare_with_fast,
+    randomised_launch,
+    reference_for_scenario,
+)
+from mdep_env.scenario import load_scenario  # noqa: E402
+
+SHORT = {"emitted": "em", "kinetic": "kin", "absorbed": "abs", "transmitted": "trans", "spilled_sail": "spill",
+         "lost_ground": "lostDE", "left_cavity": "left", "dropped": "drop", "in_flight_up": "up",
+         "in_flight_down": "down", "in_flight": "flight"}
+
+
+def cases(quick: bool):
+    """(name, scenario, control steps, reference step fractions: the first is compared)."""
+    out = []
+    if not quick:
+        for conv in ("einstein", "seed"):
+            out.append((f"seed 500 s {conv}", load_scenario("seed", {"model.convention": conv}), [], (0.2, 0.1)))
+    for seed in range(5):
+        s, steps = randomised_launch(seed)
+        name = (f"rand{seed} {s.model.convention} {s.model.delay} {s.sail.mirror}/{s.ground_mirror.mirror} "
+                f"{s.model.diffraction}")
+        out.append((name, s, steps, (0.1, 0.05, 0.025) if quick else (0.2, 0.1, 0.05)))
+    return out
+
+
+def row(name: str, c: Comparison) -> str:
+    d = c.ledger_diff()
+    worst = max(d, key=d.get)
+    dp, dw = c.spectrum_diff()
+    total = sum(p for _, p, _ in c.spectrum_reference) or 1.0
+    dp_total = max((abs(a[1] - b[1]) for a, b in zip(c.spectrum_fast, c.spectrum_reference)), default=0.0) / total
+    if math.isinf(dp):
+        dp_total = math.inf
+    return (f"| {name} | {c.delta_v_fast:.12f} | {c.delta_v_reference:.12f} | {c.delta_v_rel_diff:.1e} | "
+            f"{d[worst]:.1e} ({SHORT[worst]}) | {c.alive_fast}/{c.alive_reference} | "
+            f"{c.created_fast}/{c.created_reference} | {dw:.1e} | {dp_total:.1e} | {dp:.1e} | "
+            f"{c.wall_fast_s:.3f} | {c.wall_reference_s:.1f} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="randomised launches only, smaller steps")
+    args = ap.parse_args()
+    rows, ledgers, convergence = [], [], []
+    print("| case | Delta v/c fast | Delta v/c reference | rel. diff | worst ledger term / emitted | alive f/r | "
+          "created f/r | spectrum omega rel | spectrum P / total | spectrum P rel (per comp.) | wall fast s | "
+          "wall ref s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, s, steps, fractions in cases(args.quick):
+        c = compare_with_fast(s, steps, round_trip_fraction=fractions[0])
+        rows.append(row(name, c))
+        print(rows[-1], flush=True)
+        d = c.ledger_diff()
+        ledgers.append(f"| {name} | " + " | ".join(f"{d[t]:.1e}" for t in LEDGER_TERMS) + " |")
+        betas = [c.delta_v_reference] + [float(reference_for_scenario(s, steps, round_trip_fraction=r).beta[-1])
+                                         for r in fractions[1:]]
+        diffs = [abs(a - b) / abs(b) for a, b in zip(betas[:-1], betas[1:], strict=True)]
+        orders = [math.log2(a / b) if a > 0 and b > 0 else math.nan for a, b in zip(diffs[:-1], diffs[1:], strict=True)]
+        fast_to_finest = abs(c.delta_v_fast - betas[-1]) / abs(betas[-1])
+        convergence.append(f"| {name} | {', '.join(str(r) for r in fractions)} | "
+                           f"{', '.join(f'{x:.1e}' for x in diffs)} | {', '.join(f'{p:.2f}' for p in orders) or '-'} | "
+                           f"{fast_to_finest:.1e} |")
+        print(convergence[-1], flush=True)
+    print("\nLedger term differences, |fast - reference| / emitted:")
+    print("| case | " + " | ".join(LEDGER_TERMS) + " |")
+    print("|---|" + "---|" * len(LEDGER_TERMS))
+    for line in ledgers:
+        print(line)
+    print("\nReference self-convergence (step = r x round trip, r halved):")
+    print("| case | r | rel. change of Delta v per halving | observed order | fast vs finest reference |")
+    print("|---|---|---|---|---|")
+    for line in convergence:
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
