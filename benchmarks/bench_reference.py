@@ -1,7 +1,7 @@
 """The fast path against the independent reference solver on the real protocol; prints tables, not a test.
 
-    python benchmarks/bench_reference.py            # everything (about an hour on a shared core)
-    python benchmarks/bench_reference.py --quick    # the randomised launches only (minutes)
+    python benchmarks/bench_reference.py                        # everything (~40 min of one core)
+    python benchmarks/bench_reference.py --cases rand0,rand1    # a selection (minutes)
 
 Cases: the seed protocol (configs/scenarios/seed.yaml: t_F = 500 s, 50 GW, exact delay) under
 both conventions, and the randomised launches of
@@ -39,17 +39,22 @@ SHORT = {"emitted": "em", "kinetic": "kin", "absorbed": "abs", "transmitted": "t
          "in_flight_down": "down", "in_flight": "flight"}
 
 
-def cases(quick: bool):
+CASE_NAMES = ("rand0", "rand1", "rand2", "rand3", "rand4", "seed-einstein", "seed-seed")
+
+
+def cases(names: list[str], seed_fractions: tuple[float, ...], rand_fractions: tuple[float, ...]):
     """(name, scenario, control steps, reference step fractions: the first is compared)."""
     out = []
-    if not quick:
-        for conv in ("einstein", "seed"):
-            out.append((f"seed 500 s {conv}", load_scenario("seed", {"model.convention": conv}), [], (0.2, 0.1)))
-    for seed in range(5):
+    for case in names:
+        if case.startswith("seed-"):
+            conv = case.split("-")[1]
+            out.append((f"seed 500 s {conv}", load_scenario("seed", {"model.convention": conv}), [], seed_fractions))
+            continue
+        seed = int(case[4:])
         s, steps = randomised_launch(seed)
         name = (f"rand{seed} {s.model.convention} {s.model.delay} {s.sail.mirror}/{s.ground_mirror.mirror} "
                 f"{s.model.diffraction}")
-        out.append((name, s, steps, (0.1, 0.05, 0.025) if quick else (0.2, 0.1, 0.05)))
+        out.append((name, s, steps, rand_fractions))
     return out
 
 
@@ -58,9 +63,10 @@ def row(name: str, c: Comparison) -> str:
     worst = max(d, key=d.get)
     dp, dw = c.spectrum_diff()
     total = sum(p for _, p, _ in c.spectrum_reference) or 1.0
-    dp_total = max((abs(a[1] - b[1]) for a, b in zip(c.spectrum_fast, c.spectrum_reference)), default=0.0) / total
-    if math.isinf(dp):
-        dp_total = math.inf
+    dp_total = math.inf
+    if not math.isinf(dp):
+        pairs = zip(c.spectrum_fast, c.spectrum_reference, strict=True)
+        dp_total = max((abs(a[1] - b[1]) for a, b in pairs), default=0.0) / total
     return (f"| {name} | {c.delta_v_fast:.12f} | {c.delta_v_reference:.12f} | {c.delta_v_rel_diff:.1e} | "
             f"{d[worst]:.1e} ({SHORT[worst]}) | {c.alive_fast}/{c.alive_reference} | "
             f"{c.created_fast}/{c.created_reference} | {dw:.1e} | {dp_total:.1e} | {dp:.1e} | "
@@ -69,21 +75,32 @@ def row(name: str, c: Comparison) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="randomised launches only, smaller steps")
+    ap.add_argument("--cases", default=",".join(CASE_NAMES), help=f"comma list from {', '.join(CASE_NAMES)}")
+    ap.add_argument("--seed-r", default="0.2,0.4", help="step fractions for the seed protocol (first: compared)")
+    ap.add_argument("--rand-r", default="0.1,0.2,0.4", help="step fractions for the randomised launches")
     args = ap.parse_args()
+    names = args.cases.split(",")
+    for n in names:
+        if n not in CASE_NAMES:
+            ap.error(f"--cases: {n!r} is not allowed; allowed {', '.join(CASE_NAMES)}")
+    seed_r = tuple(float(x) for x in args.seed_r.split(","))
+    rand_r = tuple(float(x) for x in args.rand_r.split(","))
     rows, ledgers, convergence = [], [], []
     print("| case | Delta v/c fast | Delta v/c reference | rel. diff | worst ledger term / emitted | alive f/r | "
           "created f/r | spectrum omega rel | spectrum P / total | spectrum P rel (per comp.) | wall fast s | "
           "wall ref s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, s, steps, fractions in cases(args.quick):
+    for name, s, steps, fractions in cases(names, seed_r, rand_r):
         c = compare_with_fast(s, steps, round_trip_fraction=fractions[0])
         rows.append(row(name, c))
         print(rows[-1], flush=True)
         d = c.ledger_diff()
         ledgers.append(f"| {name} | " + " | ".join(f"{d[t]:.1e}" for t in LEDGER_TERMS) + " |")
-        betas = [c.delta_v_reference] + [float(reference_for_scenario(s, steps, round_trip_fraction=r).beta[-1])
-                                         for r in fractions[1:]]
+        beta_of = {fractions[0]: c.delta_v_reference}
+        for r in fractions[1:]:
+            beta_of[r] = float(reference_for_scenario(s, steps, round_trip_fraction=r).beta[-1])
+        fractions = sorted(fractions, reverse=True)  # coarse to fine
+        betas = [beta_of[r] for r in fractions]
         diffs = [abs(a - b) / abs(b) for a, b in zip(betas[:-1], betas[1:], strict=True)]
         orders = [math.log2(a / b) if a > 0 and b > 0 else math.nan for a, b in zip(diffs[:-1], diffs[1:], strict=True)]
         fast_to_finest = abs(c.delta_v_fast - betas[-1]) / abs(betas[-1])

@@ -326,6 +326,7 @@ class _Front:
     q_base: float = 0.0
     level: int = 0  # light that left/arrived at the origin event `level` round trips ago
     creates: int = -1  # for the arrival front of component i: i, else -1
+    fading: int = 0  # successive levels at which no component >= level carried light
 
 
 class _Solver:
@@ -668,8 +669,8 @@ def reference_launch(
     wall = time.perf_counter()
     s = _Solver(mass_kg=mass_kg, q0_m=q0_m, beta0=beta0, t_final_s=t_final_s, omega_L_rad_s=omega_L_rad_s,
                 laser_power_W=laser_power_W, sail_RA=sail_RA, ground_R=ground_R, f_up=f_up, f_down=f_down,
-                k=k, delay=delay, dt_s=dt_s, round_trip_fraction=round_trip_fraction, power_tol=power_tol, ground_breaks_s=ground_breaks_s,
-                laser_power_max_W=laser_power_max_W)
+                k=k, delay=delay, dt_s=dt_s, round_trip_fraction=round_trip_fraction, power_tol=power_tol,
+                ground_breaks_s=ground_breaks_s, laser_power_max_W=laser_power_max_W)
     T = s.T
     hist = s.hist
     t = 0.0
@@ -723,14 +724,22 @@ def reference_launch(
             return
         if f.kind == "ground_dep":
             return  # only the ledger rates jump there; nothing comes back from it
-        # A kink in the sail's motion at t_now reaches components j >= level+1 one round trip
-        # later. Not needed once no such component carries light any more and none will be
-        # created (dead components are assumed to stay dead, as for creation).
+        # The jump that the origin event put into component 0 (or into every component) is carried
+        # by components j >= level at t_now; the force jumps there, so beta has a kink, which makes
+        # the force kink one round trip later, its second derivative jump the trip after, and so
+        # on. RK4 keeps its order if it steps onto the jumps of F, F' and F'': the chain goes on
+        # for two levels after the last one at which a component j >= level carried light (with
+        # one level only, a laser step costs ~1e-8 in Delta v; see docs/verification.md). Once
+        # no component will be created (dead components are assumed to stay dead, as for
+        # creation) a chain that has faded for three levels is dropped.
+        fading = 0
         if s.sink:
-            e = s.evaluate(t_now, y_now[IQ], y_now[IB])
-            if not any(c_.P_up > 0.0 for c_ in e.comps if c_.index >= f.level + 1):
+            e = s.evaluate(t_now + s.offset(t_now, s.scale), y_now[IQ], y_now[IB])
+            carried = any(c_.P_up > 0.0 for c_ in e.comps if c_.index >= f.level)
+            fading = 0 if carried else f.fading + 1
+            if fading > 2:
                 return
-        fronts.append(_Front("succ", t_now, y_now[IQ], level=f.level + 1))
+        fronts.append(_Front("succ", t_now, y_now[IQ], level=f.level + 1, fading=fading))
 
     while T - t > 1e-13 * T:
         # Fronts that the current node already stands on.

@@ -273,8 +273,9 @@ class Comparison:
         """Largest relative differences (power, frequency) over the live components; inf if the sets differ."""
         if [c[0] for c in self.spectrum_fast] != [c[0] for c in self.spectrum_reference]:
             return math.inf, math.inf
-        dp = max((abs(a[1] - b[1]) / b[1] for a, b in zip(self.spectrum_fast, self.spectrum_reference)), default=0.0)
-        dw = max((abs(a[2] - b[2]) / b[2] for a, b in zip(self.spectrum_fast, self.spectrum_reference)), default=0.0)
+        pairs = list(zip(self.spectrum_fast, self.spectrum_reference, strict=True))
+        dp = max((abs(a[1] - b[1]) / b[1] for a, b in pairs), default=0.0)
+        dw = max((abs(a[2] - b[2]) / b[2] for a, b in pairs), default=0.0)
         return dp, dw
 
 
@@ -316,8 +317,8 @@ def compare_with_fast(s: Scenario, control_steps: Sequence[tuple[float, Mapping[
         "in_flight_down": led.in_flight_down_J, "in_flight": led.in_flight_J,
     }
     spec = sim.spectrum()
-    spectrum_fast = [(i, float(p), float(w)) for i, (p, w) in enumerate(zip(spec["power_W"], spec["omega_sail_rad_s"]))
-                     if p > 0.0]
+    spectrum_fast = [(i, float(p), float(w))
+                     for i, (p, w) in enumerate(zip(spec["power_W"], spec["omega_sail_rad_s"], strict=True)) if p > 0.0]
 
     ref = reference_for_scenario(s, [(t, dict(c)) for t, c in control_steps], round_trip_fraction=round_trip_fraction)
     beta_t = float(ref.beta[-1])

@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from mdep_env.physics import reference_scenario as rs
 from mdep_env.physics.constants import C_M_S as C
 from mdep_env.physics.reference import reference_launch
+from mdep_env.scenario import load_scenario
 
 W_L = 2.0 * math.pi * C / 1064e-9
 P0 = 1e11
@@ -238,7 +240,7 @@ def test_approximate_delay_is_measurable():
     assert abs(approx.ledger_residual_J) / approx.emitted_J > 1e-5
 
 
-def lossy(dt_s, power_tol=0.0):
+def lossy(dt_s, power_tol=0.0, **kw):
     """Every loss channel at once: absorbing, transmitting sail; M_DE with fill factor 0.9 and a
     high-pass cut-off at 0.75 w_L (components die); optimal-focus diffraction both ways; a laser
     step at ground time 1 s."""
@@ -249,7 +251,7 @@ def lossy(dt_s, power_tol=0.0):
 
     return cavity(dt_s, laser_power_W=lambda te: P0 if te < 1.0 else 0.5 * P0, ground_breaks_s=[1.0],
                   sail_RA=lambda w: (0.95, 0.02), ground_R=lambda w, t: 0.9 if w >= 0.75 * W_L else 0.0,
-                  f_up=F, f_down=F, power_tol=power_tol)
+                  f_up=F, f_down=F, power_tol=power_tol, **kw)
 
 
 def test_energy_ledger_closes_with_every_loss_channel():
@@ -297,3 +299,81 @@ def test_power_tolerance_books_dropped_energy():
 def test_step_larger_than_round_trip_is_refused():
     with pytest.raises(ValueError):
         cavity(1.0)
+
+
+def test_round_trip_fraction_steps_keep_fourth_order():
+    """Steps of a fixed fraction r of the round trip 2q/c (they grow as the sail recedes)."""
+
+    def run(r):
+        return lossy(math.inf, round_trip_fraction=r)
+
+    res = [run(r) for r in (0.2, 0.1, 0.05, 0.025)]
+    diffs = [abs(a.beta[-1] - b.beta[-1]) for a, b in zip(res[:-1], res[1:], strict=True)]
+    orders = observed_orders(diffs)
+    steps = [x.n_steps for x in res]
+    print(f"\nround-trip-fraction steps: beta differences {diffs}, orders {orders}, steps {steps}")
+    assert all(3.5 < p < 4.5 for p in orders)
+    assert abs(res[-1].ledger_residual_J) / res[-1].emitted_J < 1e-10
+    with pytest.raises(ValueError, match="round_trip_fraction"):
+        run(0.6)
+
+
+# ------------------------------------------- (5) the scenario's optics, mirrors and controls
+
+
+def test_capture_fraction_closed_forms():
+    # a disc of diameter sqrt(2) w catches 1 - 1/e of a Gaussian beam of 1/e^2 radius w
+    assert rs.capture_fraction(math.sqrt(2.0), 1.0) == pytest.approx(1.0 - math.exp(-1.0), rel=1e-15)
+    # an unfocused emitter: the radius is sqrt(2) W at the Rayleigh range
+    d_tx, phi = 30.0, 2.0
+    waist = d_tx / (2 * phi)
+    z_r = W_L * waist**2 / (2 * C)
+    assert rs.beam_radius_m(z_r, W_L, d_tx, phi, math.inf) == pytest.approx(math.sqrt(2.0) * waist, rel=1e-14)
+    # focused at the sail the radius is W z / z_R: commanded focus 1 = the seed's optimal focus
+    opt = rs.Optics("gaussian", 2.0, d_tx, phi, lambda t: 1.0)
+    foc = rs.Optics("gaussian_focus", 2.0, d_tx, phi, lambda t: 1.0)
+    for q in (1e7, 3e7, 1e8):
+        x = 2.0 * d_tx * W_L / (4.0 * phi * C * q)  # model.md section 4, written out once more
+        assert opt.f_up(q, W_L, 0.0) == pytest.approx(1.0 - math.exp(-0.5 * x * x), rel=1e-13)
+        assert opt.f_down(q, W_L) == pytest.approx(opt.f_up(q, W_L, 0.0), rel=1e-13)
+        assert foc.f_up(q, W_L, 0.0) == pytest.approx(opt.f_up(q, W_L, 0.0), rel=1e-13)
+    # defocusing loses light; the flat sail re-emits unfocused, so F_down < the optimal one
+    defoc = rs.Optics("gaussian_focus", 2.0, d_tx, phi, lambda t: 0.9 if t < 1.0 else 1.2)
+    assert defoc.f_up(3e7, W_L, 0.5) < foc.f_up(3e7, W_L, 0.5)
+    assert defoc.f_up(3e7, W_L, 0.5) != defoc.f_up(3e7, W_L, 1.5)
+    assert foc.f_down(3e7, W_L) < opt.f_down(3e7, W_L)
+    kul = rs.Optics("kulkarni", 2.0, d_tx, phi, lambda t: 1.0)
+    q1 = 2.0 * d_tx * W_L / (4.0 * math.pi * 1.22 * C)  # where the two regimes meet
+    assert kul.f_up(0.5 * q1, W_L, 0.0) == 1.0
+    assert kul.f_up(2.0 * q1, W_L, 0.0) == pytest.approx(0.25, rel=1e-13)
+
+
+def test_controls_hold_from_their_ground_time():
+    c = rs.GroundControls(-0.1, {"power_fraction": 1.0, "cutoff_ratio": 0.5, "focus_ratio": 1.0},
+                          [(1.0, {"power_fraction": 0.5}), (2.0, {"cutoff_ratio": 0.8})])
+    assert c.value("power_fraction", 0.999) == 1.0
+    assert c.value("power_fraction", 1.0) == 0.5
+    assert c.value("power_fraction", 5.0) == 0.5
+    assert c.value("cutoff_ratio", 1.5) == 0.5 and c.value("cutoff_ratio", 2.0) == 0.8
+    assert c.breaks_s == [1.0, 2.0]
+    with pytest.raises(ValueError, match="time order"):
+        rs.GroundControls(0.0, {"power_fraction": 1, "cutoff_ratio": 1, "focus_ratio": 1}, [(2.0, {}), (1.0, {})])
+    with pytest.raises(ValueError, match="allowed"):
+        rs.GroundControls(0.0, {"power_fraction": 1, "cutoff_ratio": 1, "focus_ratio": 1}, [(1.0, {"power": 1})])
+
+
+def test_mirrors_from_the_scenario():
+    base = {"sail.mirror": "band", "sail.reflectance": 0.9, "sail.absorptance": 0.05, "sail.band_lo_ratio": 0.8,
+            "sail.band_hi_ratio": 1.05, "ground_mirror.fill_factor": 0.9}
+    s = load_scenario("seed", base)
+    sail = rs.sail_response(s)
+    assert sail(0.9 * W_L) == (0.9, 0.05) and sail(0.79 * W_L) == (0.0, 0.0) and sail(1.05 * W_L) == (0.0, 0.0)
+    c = rs.GroundControls(-0.1, {"power_fraction": 1.0, "cutoff_ratio": 0.5, "focus_ratio": 1.0},
+                          [(1.0, {"cutoff_ratio": 0.7})])
+    ground = rs.ground_response(s, c)
+    assert ground(0.6 * W_L, 0.5) == 0.9 and ground(0.6 * W_L, 1.0) == 0.0 and ground(0.4 * W_L, 0.5) == 0.0
+    lossy_de = rs.ground_response(load_scenario("seed", {"ground_mirror.mirror": "constant",
+                                                         "ground_mirror.reflectance": 0.8}), c)
+    assert lossy_de(0.1 * W_L, 0.0) == pytest.approx(0.72, rel=1e-15)
+    with pytest.raises(ValueError, match="sail.mirror"):
+        rs.reference_for_scenario(load_scenario("seed", {"sail.mirror": "M_S1"}))
