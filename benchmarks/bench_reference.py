@@ -2,6 +2,7 @@
 
     python benchmarks/bench_reference.py                        # everything (~40 min of one core)
     python benchmarks/bench_reference.py --cases rand0,rand1    # a selection (minutes)
+    python benchmarks/bench_reference.py --cases rand1 --rand-r 0.1,0.05 --fast-max-step 0.005
 
 Cases: the seed protocol (configs/scenarios/seed.yaml: t_F = 500 s, 50 GW, exact delay) under
 both conventions, and the randomised launches of
@@ -42,7 +43,8 @@ SHORT = {"emitted": "em", "kinetic": "kin", "absorbed": "abs", "transmitted": "t
 CASE_NAMES = ("rand0", "rand1", "rand2", "rand3", "rand4", "seed-einstein", "seed-seed")
 
 
-def cases(names: list[str], seed_fractions: tuple[float, ...], rand_fractions: tuple[float, ...]):
+def cases(names: list[str], seed_fractions: tuple[float, ...], rand_fractions: tuple[float, ...],
+          fast_max_step_s: float | None = None):
     """(name, scenario, control steps, reference step fractions: the first is compared)."""
     out = []
     for case in names:
@@ -52,6 +54,8 @@ def cases(names: list[str], seed_fractions: tuple[float, ...], rand_fractions: t
             continue
         seed = int(case[4:])
         s, steps = randomised_launch(seed)
+        if fast_max_step_s is not None:  # the fast path's step cap; the reference ignores it
+            s = s.replace({"solver.max_step_s": fast_max_step_s})
         name = (f"rand{seed} {s.model.convention} {s.model.delay} {s.sail.mirror}/{s.ground_mirror.mirror} "
                 f"{s.model.diffraction}")
         out.append((name, s, steps, rand_fractions))
@@ -78,6 +82,8 @@ def main() -> None:
     ap.add_argument("--cases", default=",".join(CASE_NAMES), help=f"comma list from {', '.join(CASE_NAMES)}")
     ap.add_argument("--seed-r", default="0.2,0.4", help="step fractions for the seed protocol (first: compared)")
     ap.add_argument("--rand-r", default="0.1,0.2,0.4", help="step fractions for the randomised launches")
+    ap.add_argument("--fast-max-step", type=float, default=None,
+                    help="solver.max_step_s of the fast path on the randomised launches, s")
     args = ap.parse_args()
     names = args.cases.split(",")
     for n in names:
@@ -90,7 +96,7 @@ def main() -> None:
           "created f/r | spectrum omega rel | spectrum P / total | spectrum P rel (per comp.) | wall fast s | "
           "wall ref s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, s, steps, fractions in cases(names, seed_r, rand_r):
+    for name, s, steps, fractions in cases(names, seed_r, rand_r, args.fast_max_step):
         c = compare_with_fast(s, steps, round_trip_fraction=fractions[0])
         rows.append(row(name, c))
         print(rows[-1], flush=True)

@@ -377,3 +377,18 @@ def test_mirrors_from_the_scenario():
     assert lossy_de(0.1 * W_L, 0.0) == pytest.approx(0.72, rel=1e-15)
     with pytest.raises(ValueError, match="sail.mirror"):
         rs.reference_for_scenario(load_scenario("seed", {"sail.mirror": "M_S1"}))
+
+
+def test_laser_step_after_the_last_creation_keeps_the_order():
+    """A laser step whose wave reaches the highest components after they died (seed 0's kinds,
+    perfect sail, the power changes only): the kinks it leaves must still be stepped onto.
+    Pruning each successor chain one level after the last live component cost 1.3e-8 here."""
+    s0, steps0 = rs.randomised_launch(0)
+    s = s0.replace({"sail.mirror": "perfect", "launch.t_final_s": 2.3})
+    steps = [(t, {"power_fraction": c["power_fraction"]}) for t, c in steps0 if t < 2.3]
+    coarse, fine = (rs.reference_for_scenario(s, steps, round_trip_fraction=r) for r in (0.4, 0.2))
+    assert fine.sink_front_s < 2.0  # no component is created after ~1.9 s
+    change = abs(coarse.beta[-1] - fine.beta[-1]) / fine.beta[-1]
+    print(f"\nlaser step after the last creation: Delta v change per halving {change:.2e}")
+    assert change < 1e-10
+    assert abs(fine.ledger_residual_J) < 1e-10 * fine.emitted_J
