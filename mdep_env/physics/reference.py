@@ -5,7 +5,9 @@ the model of ``model.md`` sections 1-4 and 7 in the most textbook way we could
 think of, so that the two codes share as little design as possible:
 
 * the unknowns are q(t) and beta(t) at the sail time t (the lab time at which
-  the sail is at q), integrated with **fixed-step classical RK4**;
+  the sail is at q), integrated with **fixed-step classical RK4** (a constant
+  step, or a fixed fraction of the round trip 2q(t)/c: prescribed, never
+  error-controlled, so halving it measures the solver's own error);
 * the beam components are **never stored or interpolated**. The power and
   frequency of component i arriving at time t are recomputed, at every RK
   stage, by walking the delay chain back through the history of q:

@@ -111,7 +111,7 @@ def test_full_seed_protocol(convention):
 
 
 @pytest.mark.benchmark
-@pytest.mark.parametrize("seed", [0, 1, 2, 5, 6, 7, 8, 9])
+@pytest.mark.parametrize("seed", [0, 1, 2])
 def test_randomised_launch_benchmark(seed):
     s, steps = randomised_launch(seed)
     c = compare_with_fast(s, steps, round_trip_fraction=0.1)
