@@ -102,6 +102,7 @@ def main() -> None:
         print(rows[-1], flush=True)
         d = c.ledger_diff()
         ledgers.append(f"| {name} | " + " | ".join(f"{d[t]:.1e}" for t in LEDGER_TERMS) + " |")
+        print(ledgers[-1], flush=True)
         beta_of = {fractions[0]: c.delta_v_reference}
         for r in fractions[1:]:
             beta_of[r] = float(reference_for_scenario(s, steps, round_trip_fraction=r).beta[-1])
