@@ -203,7 +203,11 @@ def _env_options(s: Scenario, kwargs: Mapping[str, Any]) -> dict[str, Any]:
 def _randomization(
     raw: Any, s: Scenario, where: str = "randomization"
 ) -> dict[str, tuple[str, float, float]]:
-    """Validate a randomization mapping: key -> ("rel", 1 - x, 1 + x) or ("abs", lo, hi)."""
+    """Validate a randomization mapping: key -> ("rel", 1 - x, 1 + x), ("abs", lo, hi) or ("log", lo, hi).
+
+    A number x is a relative half-width, a pair [lo, hi] an absolute uniform range, and
+    ``{log_uniform: [lo, hi]}`` an absolute log-uniform range (0 < lo).
+    """
     if raw is None:
         return {}
     if not isinstance(raw, Mapping):
@@ -222,7 +226,9 @@ def _randomization(
         path = f"{where}.{key}"
         if val is None:
             continue
-        if isinstance(val, Sequence) and not isinstance(val, str):
+        if isinstance(val, Mapping):
+            out[key] = _log_uniform(path, val, abs_range[key])
+        elif isinstance(val, Sequence) and not isinstance(val, str):
             lo, hi = abs_range[key]
             if len(val) != 2:
                 raise ScenarioError(f"{path} = {val!r} must be a pair [low, high] within [{lo:g}, {hi:g}]")
@@ -243,6 +249,22 @@ def _randomization(
             "or sail.mirror 'constant' or 'band'"
         )
     return out
+
+
+def _log_uniform(path: str, val: Mapping[str, Any], rng: tuple[float, float]) -> tuple[str, float, float]:
+    """``{log_uniform: [lo, hi]}``: an absolute value with ln(x) ~ U(ln lo, ln hi), 0 < lo <= hi."""
+    lo, hi = max(rng[0], 0.0), rng[1]
+    allowed = f"{{log_uniform: [low, high]}} with 0 < low <= high <= {hi:g}"
+    if set(val) != {"log_uniform"}:
+        raise ScenarioError(f"{path} = {dict(val)!r} is not allowed; allowed {allowed}")
+    pair = val["log_uniform"]
+    if not isinstance(pair, Sequence) or isinstance(pair, str) or len(pair) != 2:
+        raise ScenarioError(f"{path}.log_uniform = {pair!r} must be a pair [low, high]; allowed {allowed}")
+    a = _as_float(f"{path}.log_uniform[0]", pair[0], lo, hi, lo_open=True)
+    b = _as_float(f"{path}.log_uniform[1]", pair[1], lo, hi, lo_open=True)
+    if a > b:
+        raise ScenarioError(f"{path}.log_uniform = {pair!r} must have low <= high")
+    return ("log", a, b)
 
 
 def _has_absorptance(s: Scenario) -> bool:

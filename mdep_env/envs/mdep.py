@@ -373,6 +373,8 @@ class MDEPEnv(gym.Env):
 
         def draw(key: str, nominal: float) -> float:
             kind, lo, hi = rand[key]
+            if kind == "log":  # absolute, ln(u) ~ U(ln lo, ln hi)
+                return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
             u = float(rng.uniform(lo, hi))
             return nominal * u if kind == "rel" else u
 

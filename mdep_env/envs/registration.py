@@ -6,13 +6,15 @@ Gymnasium 1.x has no plugin auto-registration: ``import mdep_env`` calls
 SubprocVecEnv workers). Importing this module registers as well, so
 ``"mdep_env.envs.registration:MDEP-v0"`` works without the package hook.
 
-The entry points are strings: registering imports only Gymnasium, not the
-simulator. Each id also names :class:`~mdep_env.envs.vector.MDEPVectorEnv` as its
+The entry points are strings: registering imports only Gymnasium and the task
+table (:mod:`mdep_env.envs.tasks`, plain data), not the simulator. Each id also names :class:`~mdep_env.envs.vector.MDEPVectorEnv` as its
 ``vector_entry_point``, so ``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds
 it (``vectorization_mode="sync"`` or ``"async"`` gives Gymnasium's own).
 """
 
 from __future__ import annotations
+
+from mdep_env.envs.tasks import TASKS
 
 ENTRY_POINT = "mdep_env.envs.mdep:MDEPEnv"
 VECTOR_ENTRY_POINT = "mdep_env.envs.vector:MDEPVectorEnv"
@@ -22,8 +24,10 @@ ENV_IDS: dict[str, dict[str, object]] = {
     "MDEP-Seed-v0": {"scenario": "seed"},
     "MDEP-Payload-v0": {"scenario": "mdep_payload"},
     "MDEP-Randomized-v0": {"scenario": "mdep_randomized"},
+    **{env_id: t.env_kwargs() for env_id, t in TASKS.items() if env_id != "MDEP-v0"},
 }
-"""Registered ids and the keyword arguments each one passes to :class:`~mdep_env.envs.mdep.MDEPEnv`."""
+"""Registered ids and the keyword arguments each one passes to :class:`~mdep_env.envs.mdep.MDEPEnv`
+(the benchmark tasks of :mod:`mdep_env.envs.tasks` included)."""
 
 
 def register_envs() -> list[str]:
