@@ -1,0 +1,120 @@
+"""Learned policies on the env's raw action space: the training-time reward wrapper and the loader.
+
+The policies act on ``Box(-1, 1, (n,))`` as the env defines it: no heuristic inside, no Doppler
+mapping, no simulator at run time. The only training-time addition is a reward term that
+keeps a margin below the thermal limit (:class:`SafetyMarginReward`); it does not touch the
+action or the observation, so the policy runs on a plain ``gymnasium.make(task_id)``.
+"""
+
+from __future__ import annotations
+
+import pickle
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+from agents.controllers.ground import GroundPolicy, GroundView
+
+__all__ = ["LearnedPolicy", "SafetyMarginReward"]
+
+
+class SafetyMarginReward(gym.Wrapper):
+    """Training reward: the env's reward ``- penalty * max(0, T_peak_step / (margin T_limit) - 1)``.
+
+    The step's true peak temperature comes from ``info`` (the reward is computed by the
+    training loop, not by the controller: the policy itself sees only the observation).
+    ``info["env_reward"]`` keeps the env's own reward.
+    """
+
+    def __init__(self, env: gym.Env, penalty: float = 20.0, margin: float = 0.98) -> None:
+        super().__init__(env)
+        self.penalty = float(penalty)
+        self.margin = float(margin)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["env_reward"] = reward
+        tp, lim = info.get("T_peak_step_K"), info.get("T_limit_K")
+        if self.penalty > 0.0 and tp is not None and lim:
+            reward = reward - self.penalty * max(0.0, tp / (self.margin * lim) - 1.0)
+        return obs, float(reward), terminated, truncated, info
+
+
+def _frame_stack(config: dict[str, Any]) -> int:
+    key = next((k for k in config if k != "agents"), None)
+    w = (config.get(key) or {}).get("env_wrapper") if key else None
+    for item in w or []:
+        if isinstance(item, dict):
+            ((name, kw),) = item.items()
+            if name.rsplit(".", 1)[-1] == "FrameStackObservation":
+                return int((kw or {}).get("stack_size", 1))
+    return 1
+
+
+class LearnedPolicy(GroundPolicy):
+    """A run folder of :mod:`agents.train` (model.zip, vecnormalize.pkl, config.yaml) as a controller.
+
+    It reads only ``view.obs`` (frames stacked as in training when the config stacks them)
+    and returns the raw env action. Works for PPO and, when the folder says so in
+    ``meta.json`` (``"algo"``), SAC and RecurrentPPO.
+    """
+
+    learned = True
+
+    def __init__(self, run_dir: str | Path, model: str = "model.zip", name: str | None = None) -> None:
+        super().__init__()
+        import json
+
+        self.run_dir = Path(run_dir)
+        meta = {}
+        if (self.run_dir / "meta.json").exists():
+            meta = json.loads((self.run_dir / "meta.json").read_text())
+        algo = str(meta.get("algo", "ppo")).lower()
+        if algo == "sac":
+            from stable_baselines3 import SAC as cls
+        elif algo in ("recurrentppo", "recurrent_ppo", "ppo_lstm"):
+            from sb3_contrib import RecurrentPPO as cls
+        else:
+            from stable_baselines3 import PPO as cls
+        self.algo = algo
+        self.model = cls.load(str(self.run_dir / model), device="cpu")
+        self.name = name or f"{algo}:{self.run_dir.name}"
+        self.vecnorm = None
+        if (self.run_dir / "vecnormalize.pkl").exists():
+            with open(self.run_dir / "vecnormalize.pkl", "rb") as fh:
+                self.vecnorm = pickle.load(fh)
+        cfg = {}
+        if (self.run_dir / "config.yaml").exists():
+            cfg = yaml.safe_load((self.run_dir / "config.yaml").read_text()) or {}
+        self.stack = _frame_stack(cfg)
+        self._frames: deque = deque(maxlen=self.stack)
+        self._lstm = None
+
+    def reset(self, env=None) -> None:
+        super().reset(env)
+        self._frames.clear()
+        self._lstm = None
+        self._start = True
+
+    def act(self, view: GroundView) -> np.ndarray:
+        o = np.asarray(view.obs, dtype=np.float32)
+        if self.stack > 1:
+            if not self._frames:  # FrameStackObservation pads with the first frame's zeros... see below
+                for _ in range(self.stack - 1):
+                    self._frames.append(np.zeros_like(o))
+            self._frames.append(o)
+            o = np.stack(self._frames)
+        if self.vecnorm is not None:
+            o = self.vecnorm.normalize_obs(o[None])[0]
+        if self.algo in ("recurrentppo", "recurrent_ppo", "ppo_lstm"):
+            a, self._lstm = self.model.predict(
+                o, state=self._lstm, episode_start=np.array([self._start]), deterministic=True
+            )
+            self._start = False
+        else:
+            a, _ = self.model.predict(o, deterministic=True)
+        return np.clip(np.asarray(a, dtype=np.float32).reshape(-1), -1.0, 1.0)
