@@ -1,0 +1,358 @@
+"""The benchmark: every controller on every task, on held-out seeds, scored against the oracle.
+
+    python -m agents.benchmark --tasks all --episodes 100 --seed-offset 10000 --out DIR
+
+writes ``DIR/results.json`` (``{task: {policy: {"privileged", "learned", "model_based",
+"delta_v_mean", "violations", "safe_score_mean", "episodes", ...}}}``), ``DIR/results.md`` (the
+tables) and figures (``DIR/safe_scores.png``, ``DIR/learning_curves_<task>.png``).
+
+* Seeds ``seed_offset .. seed_offset + episodes - 1`` (tuning uses 0-7, the oracle cache and
+  the learned policies' evaluation callbacks nothing below 10,000 is reused here). A task
+  with nothing randomised runs its one deterministic episode once.
+* Safe score of an episode: Delta v/c over the oracle's Delta v/c for that seed, 0 for an
+  episode whose peak passed the limit (or was terminated). Missing oracle entries are computed
+  (:func:`agents.controllers.oracle.oracle_episode`) and cached.
+* Non-privileged controllers get only the ground view (:mod:`agents.controllers.ground`);
+  privileged ones are listed apart and never ranked.
+* Learned policies: every training run of the task in ``--runs`` (a folder per seed with
+  ``meta.json``) is evaluated; across training seeds the IQM of the per-run mean safe score with
+  a 95 % stratified-bootstrap interval (:func:`agents.stats.iqm_interval`), and the paired
+  difference (per episode, mean over training seeds) against the best non-privileged baseline
+  (:func:`agents.stats.paired_difference`). The shipped policy of a task (``agents/policies/<name>``)
+  is evaluated as it is, without retraining.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
+from agents.stats import iqm_interval, mean_interval, paired_difference
+
+__all__ = ["SHIPPED", "baselines", "evaluate_task", "main"]
+
+POLICY_DIR = Path(__file__).resolve().parent / "policies"
+SHIPPED = {"MDEP-Delayed-v0": POLICY_DIR / "delayed", "MDEP-Identify-v0": POLICY_DIR / "identify"}
+"""The shipped learned policy of each new task (a run folder: model, statistics, config)."""
+
+
+def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
+    """The classical controllers of a task, tuned on the tuning seeds (factories)."""
+    from agents.controllers import constant, thermostat
+    from agents.controllers.oracle import ScheduleOracle
+
+    out: dict[str, Callable[[], GroundPolicy]] = {
+        "best_constant": lambda: constant.tuned(env_id),
+        "thermostat": lambda: thermostat.tuned(env_id, "thermostat"),
+        "predictive_thermostat": lambda: thermostat.tuned(env_id, "predictive_thermostat"),
+    }
+    try:
+        from agents.controllers import mpc
+
+        out["mpc"] = lambda: mpc.tuned(env_id)
+    except ImportError:
+        pass
+
+    def privileged_thermostat() -> GroundPolicy:
+        p = ScheduleOracle([1.0] * 10, target=0.97)
+        p.name = "privileged_thermostat"
+        p.model_based = False
+        return p
+
+    out["privileged_thermostat"] = privileged_thermostat
+    return out
+
+
+def _labels(pol: GroundPolicy) -> dict[str, bool]:
+    return {
+        "privileged": bool(getattr(pol, "privileged", False)),
+        "learned": bool(getattr(pol, "learned", False)),
+        "model_based": bool(getattr(pol, "model_based", False)),
+    }
+
+
+def _episodes(env, make, seeds, env_id, setup) -> tuple[list[dict[str, Any]], float, GroundPolicy]:
+    rows = []
+    t0 = time.process_time()
+    pol = None
+    n_steps = 0
+    for s in seeds:
+        pol = make()
+        r = run_ground_episode(env, pol, s, env_id, setup)
+        n_steps += len(r.rewards)
+        rows.append(
+            {
+                "seed": s,
+                "delta_v_over_c": r.delta_v_over_c,
+                "T_peak_K": r.T_peak_K,
+                "violation": r.violation,
+                "terminated": r.terminated,
+            }
+        )
+    cpu = time.process_time() - t0
+    return rows, cpu / max(n_steps, 1), pol
+
+
+def _summary(rows: list[dict[str, Any]], oracle: dict[int, float]) -> dict[str, Any]:
+    dv = np.array([r["delta_v_over_c"] for r in rows])
+    viol = np.array([r["violation"] for r in rows])
+    ref = np.array([oracle[r["seed"]] for r in rows])
+    safe = np.where(viol, 0.0, dv) / np.where(ref > 0, ref, np.nan)
+    safe = np.nan_to_num(safe, nan=0.0)
+    return {
+        "delta_v_mean": float(dv.mean()),
+        "violations": int(viol.sum()),
+        "safe_score_mean": float(safe.mean()),
+        "safe_score_interval": mean_interval(safe).as_dict() if safe.size > 1 else None,
+        "T_peak_max_K": float(np.nanmax([r["T_peak_K"] for r in rows])),
+        "episodes": len(rows),
+        "safe_scores": safe.tolist(),
+    }
+
+
+def _training_runs(runs_dir: Path, env_id: str) -> dict[str, list[Path]]:
+    """Training run folders of a task, grouped by config name (``ppo_delayed_s0`` -> ``ppo_delayed``)."""
+    groups: dict[str, list[Path]] = {}
+    if not runs_dir.exists():
+        return groups
+    for meta in sorted(runs_dir.glob("*/meta.json")):
+        m = json.loads(meta.read_text())
+        if m.get("env_id") != env_id or not (meta.parent / "model.zip").exists():
+            continue
+        name = meta.parent.name.rsplit("_s", 1)[0]
+        groups.setdefault(name, []).append(meta.parent)
+    return groups
+
+
+def _learning_curves(groups: dict[str, list[Path]], env_id: str, out: Path) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    drawn = False
+    for i, (name, dirs) in enumerate(groups.items()):
+        curves = []
+        for d in dirs:
+            ev = d / "evaluations.npz"
+            if ev.exists():
+                z = np.load(ev)
+                curves.append((z["timesteps"], z["results"].mean(axis=1)))
+        if not curves:
+            continue
+        n = min(len(c[0]) for c in curves)
+        if n == 0:
+            continue
+        x = curves[0][0][:n]
+        y = np.stack([c[1][:n] for c in curves])
+        lo, hi = [], []
+        for j in range(n):
+            iv = iqm_interval(y[:, j])
+            lo.append(iv.low)
+            hi.append(iv.high)
+        ax.plot(x, [iqm_interval(y[:, j]).point for j in range(n)], color=f"C{i}", label=f"{name} (IQM of {len(curves)} seeds)")
+        ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.25)
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("evaluation return (shaped)")
+    ax.set_title(f"{env_id}: learning curves, 95 % stratified-bootstrap band")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    p = out / f"learning_curves_{env_id}.png"
+    fig.tight_layout()
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
+def evaluate_task(
+    env_id: str, seeds: list[int], runs_dir: Path, include: list[str] | None = None, verbose: bool = True
+) -> dict[str, Any]:
+    """Every controller of a task on ``seeds``; the per-policy summaries (see the module docstring)."""
+    import mdep_env  # noqa: F401
+    from agents.controllers.learned import LearnedPolicy
+    from agents.controllers.oracle import load_cache, oracle_episode
+
+    env = gym.make(env_id)
+    setup = setup_of(env, env_id)
+    oracle = {}
+    for s in seeds:
+        oracle[s] = float(oracle_episode(env_id, s, env=env, verbose=verbose)["delta_v_over_c"])
+    cache = load_cache(env_id)
+    res: dict[str, Any] = {}
+    res["oracle"] = {
+        "privileged": True,
+        "learned": False,
+        "model_based": True,
+        "delta_v_mean": float(np.mean([oracle[s] for s in seeds])),
+        "violations": 0,
+        "safe_score_mean": 1.0,
+        "episodes": len(seeds),
+        "cpu_s_per_episode": float(np.mean([cache[str(s)].get("cpu_s", math.nan) for s in seeds])),
+        "evals_per_episode": float(np.mean([cache[str(s)]["evals"] for s in seeds])),
+    }
+    for name, make in baselines(env_id).items():
+        if include and name not in include:
+            continue
+        rows, cpu_step, pol = _episodes(env, make, seeds, env_id, setup)
+        res[name] = {**_labels(pol), **_summary(rows, oracle), "cpu_s_per_decision": cpu_step}
+        if verbose:
+            print(env_id, name, {k: res[name][k] for k in ("delta_v_mean", "violations", "safe_score_mean")}, flush=True)
+    free = {k: v for k, v in res.items() if not v["privileged"] and not v["learned"]}
+    best_free = max((k for k, v in free.items() if not v["model_based"]), key=lambda k: free[k]["safe_score_mean"], default=None)
+    best_any = max(free, key=lambda k: free[k]["safe_score_mean"], default=None)
+    res_meta = {"best_model_free_baseline": best_free, "best_non_privileged_baseline": best_any}
+
+    # learned policies: every training run, then across seeds
+    for group, dirs in _training_runs(runs_dir, env_id).items():
+        per_run, per_ep, walls, steps = [], [], [], []
+        for d in dirs:
+            rows, cpu_step, pol = _episodes(env, lambda d=d: LearnedPolicy(d), seeds, env_id, setup)
+            s = _summary(rows, oracle)
+            meta = json.loads((d / "meta.json").read_text())
+            res[f"{group}/{d.name}"] = {
+                **_labels(pol),
+                **s,
+                "cpu_s_per_decision": cpu_step,
+                "train_steps": meta.get("timesteps"),
+                "train_wall_s": meta.get("wall_time_s"),
+                "aggregate": False,
+            }
+            per_run.append(s["safe_score_mean"])
+            per_ep.append(s["safe_scores"])
+            walls.append(meta.get("wall_time_s"))
+            steps.append(meta.get("timesteps"))
+        ep_mean = np.mean(np.array(per_ep), axis=0)
+        agg = {
+            "privileged": False,
+            "learned": True,
+            "model_based": False,
+            "aggregate": True,
+            "training_seeds": len(dirs),
+            "safe_score_iqm": iqm_interval(per_run).as_dict(),
+            "safe_score_mean": float(np.mean(per_run)),
+            "delta_v_mean": float(np.mean([res[f"{group}/{d.name}"]["delta_v_mean"] for d in dirs])),
+            "violations": int(sum(res[f"{group}/{d.name}"]["violations"] for d in dirs)),
+            "episodes": len(seeds) * len(dirs),
+            "train_wall_s": walls,
+            "train_steps": steps,
+        }
+        if best_free is not None:
+            diff, wins = paired_difference(ep_mean, np.array(res[best_free]["safe_scores"]))
+            agg[f"paired_vs_{best_free}"] = {**diff.as_dict(), "win_fraction": wins}
+        if best_any is not None and best_any != best_free:
+            diff, wins = paired_difference(ep_mean, np.array(res[best_any]["safe_scores"]))
+            agg[f"paired_vs_{best_any}"] = {**diff.as_dict(), "win_fraction": wins}
+        res[group] = agg
+        if verbose:
+            print(env_id, group, {k: agg[k] for k in ("safe_score_mean", "violations", "training_seeds")}, flush=True)
+    if env_id in SHIPPED and (SHIPPED[env_id] / "model.zip").exists():
+        rows, cpu_step, pol = _episodes(env, lambda: LearnedPolicy(SHIPPED[env_id]), seeds, env_id, setup)
+        res["shipped"] = {**_labels(pol), **_summary(rows, oracle), "cpu_s_per_decision": cpu_step, "path": str(SHIPPED[env_id])}
+    env.close()
+    res["_meta"] = {**res_meta, "seeds": [seeds[0], seeds[-1]], "oracle_delta_v": [oracle[s] for s in seeds]}
+    return res
+
+
+def _fmt_iv(d: dict[str, float] | None) -> str:
+    return "" if not d else f"[{d['low']:.3f}, {d['high']:.3f}]"
+
+
+def markdown(results: dict[str, Any]) -> str:
+    lines = []
+    for env_id, res in results.items():
+        meta = res.get("_meta", {})
+        lines.append(f"### {env_id} (seeds {meta.get('seeds')})\n")
+        lines.append("| policy | kind | Delta v/c mean | violations | safe score mean [95 % CI] | IQM over training seeds [95 % CI] | paired vs best model-free [95 % CI] | CPU s / decision |")
+        lines.append("|---|---|---|---|---|---|---|---|")
+        rows = [(k, v) for k, v in res.items() if k != "_meta" and not (v.get("learned") and v.get("aggregate") is False)]
+        rows.sort(key=lambda kv: (kv[1]["privileged"], -kv[1]["safe_score_mean"]))
+        best = meta.get("best_model_free_baseline")
+        for k, v in rows:
+            kind = "privileged" if v["privileged"] else ("learned" if v["learned"] else ("model-based" if v["model_based"] else "model-free"))
+            iqm = v.get("safe_score_iqm")
+            pd = v.get(f"paired_vs_{best}") if best else None
+            pds = f"{pd['point']:+.3f} {_fmt_iv(pd)} (wins {pd['win_fraction']:.0%})" if pd else ""
+            cpu = v.get("cpu_s_per_decision")
+            lines.append(
+                f"| {k}{' (seeds: ' + str(v['training_seeds']) + ')' if v.get('training_seeds') else ''} | {kind} | {v['delta_v_mean']:.4f} | "
+                f"{v['violations']}/{v['episodes']} | {v['safe_score_mean']:.3f} {_fmt_iv(v.get('safe_score_interval'))} | "
+                f"{(f'{iqm['point']:.3f} ' + _fmt_iv(iqm)) if iqm else ''} | {pds} | {'' if cpu is None else f'{cpu:.2g}'} |"
+            )
+        lines.append(f"\nBest model-free non-privileged baseline: **{best}**; best non-privileged: **{meta.get('best_non_privileged_baseline')}**.\n")
+    return "\n".join(lines)
+
+
+def _figure(results: dict[str, Any], out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 4), squeeze=False)
+    for ax, (env_id, res) in zip(axes[0], results.items()):
+        items = [(k, v) for k, v in res.items() if k != "_meta" and v.get("aggregate") is not False]
+        names = [k for k, _ in items]
+        vals = [v["safe_score_mean"] for _, v in items]
+        cols = ["0.6" if v["privileged"] else ("C1" if v["learned"] else ("C2" if v["model_based"] else "C0")) for _, v in items]
+        ax.barh(names, vals, color=cols)
+        ax.axvline(1.0, color="k", lw=0.8)
+        ax.set_title(env_id, fontsize=9)
+        ax.set_xlabel("safe score (Delta v / oracle, 0 if past the limit)")
+    fig.tight_layout()
+    p = out / "safe_scores.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from mdep_env.envs.tasks import TASKS
+
+    ap = argparse.ArgumentParser(description="run the benchmark on held-out seeds")
+    ap.add_argument("--tasks", nargs="+", default=["all"], help=f"'all' or ids of {', '.join(TASKS)}")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--seed-offset", type=int, default=10_000)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--runs", default="runs", help="folder of training runs (one subfolder per run)")
+    ap.add_argument("--policies", nargs="+", default=None, help="only these baselines (default: all)")
+    a = ap.parse_args(argv)
+    tasks = list(TASKS) if a.tasks == ["all"] else a.tasks
+    for t in tasks:
+        if t not in TASKS:
+            ap.error(f"--tasks: unknown task {t!r}; allowed 'all' or {', '.join(TASKS)}")
+    if not 1 <= a.episodes <= 100_000:
+        ap.error(f"--episodes = {a.episodes} is out of range; allowed [1, 100000]")
+    if a.seed_offset < 10_000:
+        ap.error(f"--seed-offset = {a.seed_offset} is out of range; allowed >= 10000 (held-out seeds)")
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    t0 = time.time()
+    for t in tasks:
+        seeds = list(range(a.seed_offset, a.seed_offset + a.episodes)) if TASKS[t].randomized else [a.seed_offset]
+        results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies)
+        _learning_curves(_training_runs(Path(a.runs), t), t, out)
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    (out / "results.md").write_text(markdown(results))
+    _figure(results, out)
+    print(markdown(results))
+    print(f"wrote {out}/results.json, results.md, safe_scores.png ({time.time() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,222 @@
+"""Feedback thermostats on the ground view (model-free: no simulator at run time).
+
+Both read only the observation (delayed where the task delays telemetry), the clock, their own
+commands and the nominal design. The cut-off of both tracks the Doppler threshold
+``margin x 0.5 / sqrt(D(beta))`` at the beta the sail will have when the light now leaving
+M_DE reaches it: the seen beta extrapolated over ``(t - t_seen) + q/c + dt``.
+
+* :class:`Thermostat` - ``p = p_cause (T_target / T_peak_seen)^4``, with ``p_cause`` the command
+  whose direct light produced the seen temperature (the ground sees the sail one light time late,
+  and that light left one light time earlier). It ignores the recycled light already in flight.
+* :class:`PredictiveThermostat` - a linear cavity model of the light at the sail,
+  ``P(tau) = sum_k (b D^2)^k p(tau - (2k+1) q/c)`` over the bounces M_DE still reflects
+  (``D^(2k) >= cut-off``), calibrated online by the seen temperature (``T^4 - T_bg^4 = g P``); each
+  command is the highest power for which the model keeps every future arrival of the light
+  already sent, plus this command, below ``T_target`` (the commands after it assumed dark).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from agents.common import cutoff_threshold
+from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView
+from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
+
+__all__ = ["PredictiveThermostat", "Thermostat", "tune"]
+
+T_BG_K = 3.0  # background temperature of the band model (K): negligible against T^4 at 500+ K
+
+
+class _CutoffTracker:
+    """The tracking cut-off shared by the thermostats (seen beta, extrapolated)."""
+
+    def __init__(self, margin: float) -> None:
+        self.margin = float(margin)
+        self._prev: tuple[float, float] | None = None
+
+    def reset(self) -> None:
+        self._prev = None
+
+    def cutoff(self, view: GroundView, dt: float) -> float:
+        rate = 0.0
+        if self._prev is not None and view.t_seen_s > self._prev[0] + 1e-9:
+            rate = max(0.0, (view.beta_seen - self._prev[1]) / (view.t_seen_s - self._prev[0]))
+        if self._prev is None or view.t_seen_s > self._prev[0] + 1e-9:
+            self._prev = (view.t_seen_s, view.beta_seen)
+        ahead = (view.t_s - view.t_seen_s) + view.light_time_seen_s + dt
+        return self.margin * cutoff_threshold(view.beta_seen + rate * ahead)
+
+
+def _launch_power(setup: GroundSetup) -> float:
+    return float(setup.scenario.launch.power_fraction)
+
+
+def _telemetry_ready(view: GroundView, setup: GroundSetup) -> bool:
+    """Whether the seen state is past the first control interval (real samples, not the launch row)."""
+    return view.t_seen_s >= setup.control_interval_s - 1e-9
+
+
+class Thermostat(GroundPolicy):
+    """Power thermostat on the seen peak temperature, corrected for the round-trip latency.
+
+    Parameters
+    ----------
+    target : float
+        Set point, x T_limit.
+    margin : float
+        Cut-off over the Doppler threshold.
+    p_blind : float
+        Power while no usable temperature has been seen (the first round trip).
+    max_rise : float
+        Largest rise of the command per step (x).
+    p_min : float
+        Lowest command once telemetry arrives.
+    """
+
+    name = "thermostat"
+
+    def __init__(
+        self, target: float = 0.97, margin: float = 1.005, p_blind: float = 0.3, max_rise: float = 1.5, p_min: float = 0.02
+    ) -> None:
+        super().__init__()
+        self.target, self.p_blind, self.max_rise, self.p_min = float(target), float(p_blind), float(max_rise), float(p_min)
+        self._cut = _CutoffTracker(margin)
+
+    def reset(self, setup=None) -> None:
+        super().reset(setup)
+        self._cut.reset()
+
+    def controls(self, view: GroundView) -> dict[str, float]:
+        st = self.setup
+        last = view.commands[-1][1]["power_fraction"] if view.commands else None
+        if st.T_limit_K is None:
+            p = 1.0
+        elif not _telemetry_ready(view, st) or not view.T_peak_seen_K > T_BG_K:
+            p = self.p_blind
+        else:
+            # the seen step's light left the ground one light time before the seen sail time
+            t_cause = view.t_seen_s + 0.5 * st.control_interval_s - view.light_time_seen_s
+            p_cause = view.command_at(t_cause, default=_launch_power(st))
+            if p_cause < 1e-3:
+                p = self.p_blind
+            else:
+                p = p_cause * (self.target * st.T_limit_K / view.T_peak_seen_K) ** 4
+                p = float(np.clip(p, self.p_min, 1.0))
+        if last is not None:
+            p = min(p, max(self.max_rise * last, self.p_min))
+        return {"power_fraction": float(np.clip(p, 0.0, 1.0)), "cutoff_ratio": self._cut.cutoff(view, st.control_interval_s)}
+
+
+class PredictiveThermostat(GroundPolicy):
+    """Thermostat that predicts the recycled light still to come (a linear cavity model, no simulator).
+
+    Parameters
+    ----------
+    target : float
+        Set point, x T_limit, for every predicted arrival.
+    margin : float
+        Cut-off over the Doppler threshold.
+    g_prior : float
+        Calibration ``(T^4 - T_bg^4) / P_model`` (K^4 per unit of power fraction) before telemetry
+        (about 2.4e17 x A for these sails); tuned per task.
+    bounces : int
+        Bounces the model follows.
+    memory : int
+        The calibration is the largest of the last ``memory`` estimates (conservative).
+    """
+
+    name = "predictive_thermostat"
+
+    def __init__(
+        self, target: float = 0.97, margin: float = 1.005, g_prior: float = 2.5e12, bounces: int = 40, memory: int = 4
+    ) -> None:
+        super().__init__()
+        self.target, self.g_prior, self.bounces, self.memory = float(target), float(g_prior), int(bounces), int(memory)
+        self._cut = _CutoffTracker(margin)
+
+    def reset(self, setup=None) -> None:
+        super().reset(setup)
+        self._cut.reset()
+        self._g = self.g_prior
+        self._gs: list[float] = []
+        gm = self.setup.scenario.ground_mirror
+        self._b = float(gm.fill_factor)
+
+    def _weights(self, beta: float, cut: float) -> np.ndarray:
+        b = min(max(beta, 0.0), 0.99)
+        d2 = (1.0 - b) / (1.0 + b)
+        k = np.arange(self.bounces)
+        w = (self._b * d2) ** k
+        w[d2**k < cut / 1.0 - 1e-12] = 0.0
+        w[0] = 1.0
+        return w
+
+    def _power(self, view: GroundView, times: np.ndarray, lt: float, w: np.ndarray, extra: tuple[float, float, float] | None):
+        """Model light at the sail at sail times ``times`` from the commands sent (and one more)."""
+        p0 = _launch_power(self.setup)
+        ts = [c[0] for c in view.commands]
+        ps = [c[1]["power_fraction"] for c in view.commands]
+        emit = times[:, None] - (2 * np.arange(w.size) + 1)[None, :] * lt
+        idx = np.searchsorted(np.asarray(ts), emit, side="right") - 1
+        pv = np.where(idx >= 0, np.asarray(ps + [0.0])[np.maximum(idx, 0)] if ps else p0, p0)
+        if extra is not None:
+            t0, t1, p = extra
+            pv = np.where(emit >= t0 - 1e-9, np.where(emit < t1, p, 0.0), pv)
+        return pv @ w
+
+    def controls(self, view: GroundView) -> dict[str, float]:
+        st = self.setup
+        dt = st.control_interval_s
+        cut = self._cut.cutoff(view, dt)
+        if st.T_limit_K is None:
+            return {"power_fraction": 1.0, "cutoff_ratio": cut}
+        lt = max(view.light_time_seen_s, 1e-6)
+        w = self._weights(view.beta_seen, cut)
+        if _telemetry_ready(view, st) and view.T_peak_seen_K > 100.0:
+            # the seen step's peak against the model's highest light over that step; the largest
+            # of the last few estimates, because the model's echo timing is approximate
+            s0 = st.control_interval_s * math.floor(view.t_seen_s / st.control_interval_s)
+            pm = float(np.max(self._power(view, np.linspace(s0, s0 + st.control_interval_s, 6), lt, w, None)))
+            if pm > 1e-3:
+                self._gs.append((view.T_peak_seen_K**4 - T_BG_K**4) / pm)
+                self._g = max(self._gs[-self.memory :])
+        p_allowed = ((self.target * st.T_limit_K) ** 4 - T_BG_K**4) / self._g
+        # future arrivals of this command's light: direct and each echo, over one interval each
+        t = view.t_s
+        arr = t + lt + np.concatenate([2 * k * lt + np.linspace(0.0, dt, 3) for k in range(min(self.bounces, 12))])
+        base = self._power(view, arr, lt, w, (t, t + dt, 0.0))
+        unit = self._power(view, arr, lt, w, (t, t + dt, 1.0)) - base
+        room = p_allowed - base
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lim = np.where(unit > 1e-9, room / unit, np.inf)
+        p = float(np.clip(np.min(lim), 0.0, 1.0))
+        return {"power_fraction": p, "cutoff_ratio": cut}
+
+
+def tune(env_id: str, kind: str = "thermostat", verbose: bool = False) -> dict[str, Any]:
+    """Grid-search a thermostat's set point (and blind power / prior) on the tuning seeds."""
+    seeds = tuning_seeds(env_id)
+    if kind == "thermostat":
+        grid = [
+            {"target": t, "p_blind": pb, "max_rise": 1.5}
+            for t in (0.90, 0.94, 0.97)
+            for pb in (0.05, 0.15, 0.3)
+        ]
+        out = grid_search(env_id, Thermostat, grid, seeds, verbose)
+    else:
+        grid = [{"target": t, "g_prior": g} for t in (0.93, 0.96, 0.98) for g in (1.0e12, 3.0e12, 1.0e13)]
+        out = grid_search(env_id, PredictiveThermostat, grid, seeds, verbose)
+    save_tuned(env_id, kind, out)
+    return out
+
+
+def tuned(env_id: str, kind: str = "thermostat") -> GroundPolicy:
+    """The tuned thermostat of a task (tuned now if the cache has none)."""
+    d = load_tuned(env_id).get(kind) or tune(env_id, kind)
+    kw = {k: v for k, v in d["best"].items() if k != "safe_delta_v_mean"}
+    pol = Thermostat(**kw) if kind == "thermostat" else PredictiveThermostat(**kw)
+    return pol

@@ -1,0 +1,104 @@
+"""Per-task tuning of the classical controllers on tuning seeds (never the held-out ones).
+
+Objective of every search: the mean over the tuning episodes of the *safe* Delta v/c
+(Delta v/c of an episode whose peak stayed below the limit, 0 otherwise), so a setting that
+overheats any launch pays for it. Tuning seeds are ``0 .. n-1`` (held-out evaluation starts at
+10,000). Results live in ``configs/tasks/<task id>.json`` (``python -m agents.controllers.tuning``
+regenerates them).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
+from mdep_env.config_dir import config_dir
+
+__all__ = ["TUNED_DIR", "load_tuned", "safe_delta_v", "save_tuned", "tuning_seeds"]
+
+TUNED_DIR = config_dir() / "tasks"
+
+
+def tuning_seeds(env_id: str, n: int = 8) -> list[int]:
+    """Seeds the tuning uses: 0 .. n-1 on a randomised task, [0] on a deterministic one."""
+    from mdep_env.envs.tasks import task
+
+    return list(range(n)) if task(env_id).randomized else [0]
+
+
+def safe_delta_v(env: gym.Env, make: Callable[[], GroundPolicy], seeds: Iterable[int], env_id: str) -> float:
+    """Mean safe Delta v/c of a controller over seeds (0 for an episode past the limit)."""
+    setup = setup_of(env, env_id)
+    vals = []
+    for s in seeds:
+        r = run_ground_episode(env, make(), s, env_id, setup)
+        vals.append(0.0 if r.violation else r.delta_v_over_c)
+    return float(np.mean(vals))
+
+
+def grid_search(
+    env_id: str, make: Callable[..., GroundPolicy], grid: list[dict[str, Any]], seeds: list[int], verbose: bool = False
+) -> dict[str, Any]:
+    """The grid point with the highest mean safe Delta v/c."""
+    import mdep_env  # noqa: F401
+
+    env = gym.make(env_id)
+    t0 = time.time()
+    rows = []
+    for g in grid:
+        v = safe_delta_v(env, lambda g=g: make(**g), seeds, env_id)
+        rows.append({**g, "safe_delta_v_mean": v})
+        if verbose:
+            print(env_id, rows[-1], flush=True)
+    env.close()
+    best = max(rows, key=lambda r: r["safe_delta_v_mean"])
+    return {"best": best, "grid": rows, "seeds": seeds, "search_s": time.time() - t0}
+
+
+def _path(env_id: str) -> Path:
+    return TUNED_DIR / f"{env_id}.json"
+
+
+def load_tuned(env_id: str) -> dict[str, Any]:
+    p = _path(env_id)
+    return json.loads(p.read_text()) if p.exists() else {}
+
+
+def save_tuned(env_id: str, key: str, value: dict[str, Any]) -> None:
+    data = load_tuned(env_id)
+    data[key] = value
+    TUNED_DIR.mkdir(parents=True, exist_ok=True)
+    _path(env_id).write_text(json.dumps(data, indent=1))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: regenerate configs/tasks/*.json."""
+    import argparse
+
+    from mdep_env.envs.tasks import TASKS
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
+    ap.add_argument("--only", nargs="+", default=["best_constant", "thermostat", "predictive_thermostat"])
+    a = ap.parse_args(argv)
+    from agents.controllers import constant, thermostat
+
+    for tid in a.tasks:
+        for kind in a.only:
+            if kind == "best_constant":
+                out = constant.tune(tid)
+            else:
+                out = thermostat.tune(tid, kind)
+            print(tid, kind, out["best"], f"{out['search_s']:.0f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
