@@ -287,10 +287,12 @@ def markdown(results: dict[str, Any]) -> str:
             pd = v.get(f"paired_vs_{best}") if best else None
             pds = f"{pd['point']:+.3f} {_fmt_iv(pd)} (wins {pd['win_fraction']:.0%})" if pd else ""
             cpu = v.get("cpu_s_per_decision")
+            iqms = f"{iqm['point']:.3f} {_fmt_iv(iqm)}" if iqm else ""
+            seeds_txt = f" (seeds: {v['training_seeds']})" if v.get("training_seeds") else ""
+            cpus = "" if cpu is None else f"{cpu:.2g}"
             lines.append(
-                f"| {k}{' (seeds: ' + str(v['training_seeds']) + ')' if v.get('training_seeds') else ''} | {kind} | {v['delta_v_mean']:.4f} | "
-                f"{v['violations']}/{v['episodes']} | {v['safe_score_mean']:.3f} {_fmt_iv(v.get('safe_score_interval'))} | "
-                f"{(f'{iqm['point']:.3f} ' + _fmt_iv(iqm)) if iqm else ''} | {pds} | {'' if cpu is None else f'{cpu:.2g}'} |"
+                f"| {k}{seeds_txt} | {kind} | {v['delta_v_mean']:.4f} | {v['violations']}/{v['episodes']} | "
+                f"{v['safe_score_mean']:.3f} {_fmt_iv(v.get('safe_score_interval'))} | {iqms} | {pds} | {cpus} |"
             )
         lines.append(f"\nBest model-free non-privileged baseline: **{best}**; best non-privileged: **{meta.get('best_non_privileged_baseline')}**.\n")
     return "\n".join(lines)
@@ -314,6 +316,39 @@ def _figure(results: dict[str, Any], out: Path) -> Path:
         ax.set_xlabel("safe score (Delta v / oracle, 0 if past the limit)")
     fig.tight_layout()
     p = out / "safe_scores.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
+def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None:
+    """Best safe Delta v/c found against the episodes the oracle spent, relative to its final value."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from agents.controllers.oracle import load_cache
+
+    cache = load_cache(env_id)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    drawn = False
+    for s in seeds:
+        h = cache.get(str(s), {}).get("history") or []
+        final = cache.get(str(s), {}).get("delta_v_over_c") or 0.0
+        pts = [(e, v / final) for e, v in h if v is not None and final > 0]
+        if pts:
+            ax.plot(*zip(*pts), lw=1, alpha=0.7)
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xlabel("episodes evaluated")
+    ax.set_ylabel("best safe Delta v / final")
+    ax.set_title(f"{env_id}: oracle convergence ({len(seeds)} episodes)", fontsize=9)
+    ax.grid(alpha=0.3)
+    p = out / f"oracle_convergence_{env_id}.png"
+    fig.tight_layout()
     fig.savefig(p, dpi=110)
     plt.close(fig)
     return p
@@ -346,6 +381,7 @@ def main(argv: list[str] | None = None) -> int:
         seeds = list(range(a.seed_offset, a.seed_offset + a.episodes)) if TASKS[t].randomized else [a.seed_offset]
         results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies)
         _learning_curves(_training_runs(Path(a.runs), t), t, out)
+        _oracle_convergence(t, seeds, out)
     (out / "results.json").write_text(json.dumps(results, indent=1))
     (out / "results.md").write_text(markdown(results))
     _figure(results, out)

@@ -120,7 +120,7 @@ def solve(env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | Non
         f, safe = _score(rec, lim)
         if safe and rec.delta_v_over_c > best["dv"]:
             best.update(dv=rec.delta_v_over_c, x=xx.tolist(), T_peak_K=rec.T_peak_K, source="cma")
-        history.append((evals, best["dv"] if best["x"] is not None else None))
+        history.append((evals, best["dv"] if math.isfinite(best["dv"]) else None))
         return f, safe, rec
 
     warm = []
@@ -141,6 +141,7 @@ def solve(env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | Non
         warm.append({"exact_model_mpc_target": tg, "delta_v_over_c": rec.delta_v_over_c, "T_peak_K": rec.T_peak_K, "safe": safe})
         if safe and rec.delta_v_over_c > best["dv"]:
             best.update(dv=rec.delta_v_over_c, x=None, T_peak_K=rec.T_peak_K, source=f"exact_model_mpc {tg}")
+        history.append((evals, best["dv"] if math.isfinite(best["dv"]) else None))
     opts = {
         "bounds": [lo.tolist(), hi.tolist()],
         "popsize": POPSIZE,
@@ -168,7 +169,7 @@ def solve(env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | Non
         "evals": evals,
         "seconds": time.time() - t0,
         "cpu_s": time.process_time() - c0,
-        "history": [h for h in history if h[0] in (1, 5, 10, 20, 40, 60, 80, 100, 120, 160, 200, evals)],
+        "history": history,
     }
     if verbose:
         print(json.dumps({k: out[k] for k in ("seed", "delta_v_over_c", "T_peak_K", "evals", "seconds", "cpu_s")}), flush=True)
