@@ -47,7 +47,7 @@ SHIPPED = {"MDEP-Delayed-v0": POLICY_DIR / "delayed", "MDEP-Identify-v0": POLICY
 
 def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
     """The classical controllers of a task, tuned on the tuning seeds (factories)."""
-    from agents.controllers import constant, thermostat
+    from agents.controllers import constant, mpc, thermostat
     from agents.controllers.oracle import ScheduleOracle
 
     out: dict[str, Callable[[], GroundPolicy]] = {
@@ -55,12 +55,11 @@ def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
         "thermostat": lambda: thermostat.tuned(env_id, "thermostat"),
         "predictive_thermostat": lambda: thermostat.tuned(env_id, "predictive_thermostat"),
     }
-    try:
-        from agents.controllers import mpc
+    if env_id == "MDEP-v0":
+        from agents.controllers.open_loop import NominalOpenLoop
 
-        out["mpc"] = lambda: mpc.tuned(env_id)
-    except ImportError:
-        pass
+        out["open_loop"] = NominalOpenLoop
+    out["mpc"] = lambda: mpc.tuned(env_id)
 
     def privileged_thermostat() -> GroundPolicy:
         p = ScheduleOracle([1.0] * 10, target=0.97)
@@ -160,7 +159,12 @@ def _learning_curves(groups: dict[str, list[Path]], env_id: str, out: Path) -> P
             iv = iqm_interval(y[:, j])
             lo.append(iv.low)
             hi.append(iv.high)
-        ax.plot(x, [iqm_interval(y[:, j]).point for j in range(n)], color=f"C{i}", label=f"{name} (IQM of {len(curves)} seeds)")
+        ax.plot(
+            x,
+            [iqm_interval(y[:, j]).point for j in range(n)],
+            color=f"C{i}",
+            label=f"{name} (IQM of {len(curves)} seeds)",
+        )
         ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.25)
         drawn = True
     if not drawn:
@@ -210,9 +214,13 @@ def evaluate_task(
         rows, cpu_step, pol = _episodes(env, make, seeds, env_id, setup)
         res[name] = {**_labels(pol), **_summary(rows, oracle), "cpu_s_per_decision": cpu_step}
         if verbose:
-            print(env_id, name, {k: res[name][k] for k in ("delta_v_mean", "violations", "safe_score_mean")}, flush=True)
+            print(
+                env_id, name, {k: res[name][k] for k in ("delta_v_mean", "violations", "safe_score_mean")}, flush=True
+            )
     free = {k: v for k, v in res.items() if not v["privileged"] and not v["learned"]}
-    best_free = max((k for k, v in free.items() if not v["model_based"]), key=lambda k: free[k]["safe_score_mean"], default=None)
+    best_free = max(
+        (k for k, v in free.items() if not v["model_based"]), key=lambda k: free[k]["safe_score_mean"], default=None
+    )
     best_any = max(free, key=lambda k: free[k]["safe_score_mean"], default=None)
     res_meta = {"best_model_free_baseline": best_free, "best_non_privileged_baseline": best_any}
 
@@ -261,7 +269,12 @@ def evaluate_task(
             print(env_id, group, {k: agg[k] for k in ("safe_score_mean", "violations", "training_seeds")}, flush=True)
     if env_id in SHIPPED and (SHIPPED[env_id] / "model.zip").exists():
         rows, cpu_step, pol = _episodes(env, lambda: LearnedPolicy(SHIPPED[env_id]), seeds, env_id, setup)
-        res["shipped"] = {**_labels(pol), **_summary(rows, oracle), "cpu_s_per_decision": cpu_step, "path": str(SHIPPED[env_id])}
+        res["shipped"] = {
+            **_labels(pol),
+            **_summary(rows, oracle),
+            "cpu_s_per_decision": cpu_step,
+            "path": str(SHIPPED[env_id]),
+        }
     env.close()
     res["_meta"] = {**res_meta, "seeds": [seeds[0], seeds[-1]], "oracle_delta_v": [oracle[s] for s in seeds]}
     return res
@@ -276,13 +289,22 @@ def markdown(results: dict[str, Any]) -> str:
     for env_id, res in results.items():
         meta = res.get("_meta", {})
         lines.append(f"### {env_id} (seeds {meta.get('seeds')})\n")
-        lines.append("| policy | kind | Delta v/c mean | violations | safe score mean [95 % CI] | IQM over training seeds [95 % CI] | paired vs best model-free [95 % CI] | CPU s / decision |")
+        lines.append(
+            "| policy | kind | Delta v/c mean | violations | safe score mean [95 % CI] "
+            "| IQM over training seeds [95 % CI] | paired vs best model-free [95 % CI] | CPU s / decision |"
+        )
         lines.append("|---|---|---|---|---|---|---|---|")
-        rows = [(k, v) for k, v in res.items() if k != "_meta" and not (v.get("learned") and v.get("aggregate") is False)]
+        rows = [
+            (k, v) for k, v in res.items() if k != "_meta" and not (v.get("learned") and v.get("aggregate") is False)
+        ]
         rows.sort(key=lambda kv: (kv[1]["privileged"], -kv[1]["safe_score_mean"]))
         best = meta.get("best_model_free_baseline")
         for k, v in rows:
-            kind = "privileged" if v["privileged"] else ("learned" if v["learned"] else ("model-based" if v["model_based"] else "model-free"))
+            kind = (
+                "privileged"
+                if v["privileged"]
+                else ("learned" if v["learned"] else ("model-based" if v["model_based"] else "model-free"))
+            )
             iqm = v.get("safe_score_iqm")
             pd = v.get(f"paired_vs_{best}") if best else None
             pds = f"{pd['point']:+.3f} {_fmt_iv(pd)} (wins {pd['win_fraction']:.0%})" if pd else ""
@@ -294,7 +316,10 @@ def markdown(results: dict[str, Any]) -> str:
                 f"| {k}{seeds_txt} | {kind} | {v['delta_v_mean']:.4f} | {v['violations']}/{v['episodes']} | "
                 f"{v['safe_score_mean']:.3f} {_fmt_iv(v.get('safe_score_interval'))} | {iqms} | {pds} | {cpus} |"
             )
-        lines.append(f"\nBest model-free non-privileged baseline: **{best}**; best non-privileged: **{meta.get('best_non_privileged_baseline')}**.\n")
+        lines.append(
+            f"\nBest model-free non-privileged baseline: **{best}**; "
+            f"best non-privileged: **{meta.get('best_non_privileged_baseline')}**.\n"
+        )
     return "\n".join(lines)
 
 
@@ -305,11 +330,14 @@ def _figure(results: dict[str, Any], out: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 4), squeeze=False)
-    for ax, (env_id, res) in zip(axes[0], results.items()):
+    for ax, (env_id, res) in zip(axes[0], results.items(), strict=True):
         items = [(k, v) for k, v in res.items() if k != "_meta" and v.get("aggregate") is not False]
         names = [k for k, _ in items]
         vals = [v["safe_score_mean"] for _, v in items]
-        cols = ["0.6" if v["privileged"] else ("C1" if v["learned"] else ("C2" if v["model_based"] else "C0")) for _, v in items]
+        cols = [
+            "0.6" if v["privileged"] else ("C1" if v["learned"] else ("C2" if v["model_based"] else "C0"))
+            for _, v in items
+        ]
         ax.barh(names, vals, color=cols)
         ax.axvline(1.0, color="k", lw=0.8)
         ax.set_title(env_id, fontsize=9)
@@ -338,7 +366,7 @@ def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None
         final = cache.get(str(s), {}).get("delta_v_over_c") or 0.0
         pts = [(e, v / final) for e, v in h if v is not None and final > 0]
         if pts:
-            ax.plot(*zip(*pts), lw=1, alpha=0.7)
+            ax.plot([e for e, _ in pts], [v for _, v in pts], lw=1, alpha=0.7)
             drawn = True
     if not drawn:
         plt.close(fig)

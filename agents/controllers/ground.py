@@ -240,7 +240,7 @@ def run_ground_episode(
     k = 0
     t_ground = 0.0
     while True:
-        view = decode(obs, setup, t_ground, k, commands)
+        view = decode(obs, setup, t_ground, k, list(commands))  # a snapshot: views stay as they were
         action = policy.act_privileged(view, info) if priv else policy.act(view)
         commands.append((t_ground, setup.to_controls(np.asarray(action, dtype=np.float64))))
         obs, reward, terminated, truncated, info = env.step(action)

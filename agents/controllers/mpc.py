@@ -121,7 +121,10 @@ class MPC(GroundPolicy):
         sim = self._sim
         if view.commands:
             tc, c = view.commands[-1]
-            sim.set_controls(ground_time_s=tc, **{k: v for k, v in c.items() if k in ("power_fraction", "cutoff_ratio", "focus_ratio")})
+            sim.set_controls(
+                ground_time_s=tc,
+                **{k: v for k, v in c.items() if k in ("power_fraction", "cutoff_ratio", "focus_ratio")},
+            )
             if sim.state.t_s < view.t_s - 1e-9:
                 s = sim.advance_to(view.t_s)
                 self._hist.append((s.t_s, float(s.temperature_K)))
@@ -163,7 +166,6 @@ def tune(env_id: str, verbose: bool = False) -> dict[str, Any]:
 def tuned(env_id: str) -> MPC:
     d = load_tuned(env_id).get("mpc") or tune(env_id)
     return MPC(**{k: v for k, v in d["best"].items() if k != "safe_delta_v_mean"})
-
 
 
 class ExactModelMPC(MPC):

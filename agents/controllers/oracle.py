@@ -8,9 +8,10 @@ time, fine early where the limit binds), 12 variables in all. Objective: Delta v
 penalty on the peak temperature above ``SAFETY x T_limit`` (and on termination); CMA-ES
 (``cma``, population 8) for :data:`MAX_EVALS` episodes in all, warm-started from the thermostat
 alone; and an MPC whose model is an exact copy of the episode
-(:class:`agents.controllers.mpc.ExactModelMPC`) at two set points. The oracle's value is the best *safe* episode found (peak below SAFETY x T_limit); it is a
-lower bound on the true optimum, so ``history`` records the best value against the episodes
-spent (the convergence check in docs/benchmark.md).
+(:class:`agents.controllers.mpc.ExactModelMPC`) at two set points. The oracle's value is the
+best *safe* episode found (peak below SAFETY x T_limit); it is a lower bound on the true
+optimum, so ``history`` records the best value against the episodes spent (the convergence
+check in docs/benchmark.md).
 
 Cache: ``agents/oracle_cache/<task id>.json`` maps each seed to its result;
 ``python -m agents.controllers.oracle --task MDEP-Delayed-v0 --seeds 10000-10099`` fills it.
@@ -28,7 +29,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.common import cutoff_threshold
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
@@ -89,7 +89,9 @@ WARM_TARGETS = (0.99, 0.97, 0.94, 0.9, 0.85, 0.8)
 MPC_TARGETS = (0.995, 0.985)
 
 
-def solve(env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | None = None, verbose: bool = False) -> dict[str, Any]:
+def solve(
+    env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | None = None, verbose: bool = False
+) -> dict[str, Any]:
     """Optimise one episode; return its best safe value and the convergence history.
 
     Variables: 10 caps, the set point and the cut-off margin. Warm start: the privileged
@@ -138,7 +140,9 @@ def solve(env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | Non
         rec = run_ground_episode(env, ExactModelMPC(target=tg), seed, env_id, setup)
         evals += 1
         f, safe = _score(rec, lim)
-        warm.append({"exact_model_mpc_target": tg, "delta_v_over_c": rec.delta_v_over_c, "T_peak_K": rec.T_peak_K, "safe": safe})
+        warm.append(
+            {"exact_model_mpc_target": tg, "delta_v_over_c": rec.delta_v_over_c, "T_peak_K": rec.T_peak_K, "safe": safe}
+        )
         if safe and rec.delta_v_over_c > best["dv"]:
             best.update(dv=rec.delta_v_over_c, x=None, T_peak_K=rec.T_peak_K, source=f"exact_model_mpc {tg}")
         history.append((evals, best["dv"] if math.isfinite(best["dv"]) else None))
@@ -172,7 +176,10 @@ def solve(env_id: str, seed: int, max_evals: int = MAX_EVALS, env: gym.Env | Non
         "history": history,
     }
     if verbose:
-        print(json.dumps({k: out[k] for k in ("seed", "delta_v_over_c", "T_peak_K", "evals", "seconds", "cpu_s")}), flush=True)
+        print(
+            json.dumps({k: out[k] for k in ("seed", "delta_v_over_c", "T_peak_K", "evals", "seconds", "cpu_s")}),
+            flush=True,
+        )
     return out
 
 

@@ -80,10 +80,20 @@ class Thermostat(GroundPolicy):
     name = "thermostat"
 
     def __init__(
-        self, target: float = 0.97, margin: float = 1.005, p_blind: float = 0.3, max_rise: float = 1.5, p_min: float = 0.02
+        self,
+        target: float = 0.97,
+        margin: float = 1.005,
+        p_blind: float = 0.3,
+        max_rise: float = 1.5,
+        p_min: float = 0.02,
     ) -> None:
         super().__init__()
-        self.target, self.p_blind, self.max_rise, self.p_min = float(target), float(p_blind), float(max_rise), float(p_min)
+        self.target, self.p_blind, self.max_rise, self.p_min = (
+            float(target),
+            float(p_blind),
+            float(max_rise),
+            float(p_min),
+        )
         self._cut = _CutoffTracker(margin)
 
     def reset(self, setup=None) -> None:
@@ -108,7 +118,10 @@ class Thermostat(GroundPolicy):
                 p = float(np.clip(p, self.p_min, 1.0))
         if last is not None:
             p = min(p, max(self.max_rise * last, self.p_min))
-        return {"power_fraction": float(np.clip(p, 0.0, 1.0)), "cutoff_ratio": self._cut.cutoff(view, st.control_interval_s)}
+        return {
+            "power_fraction": float(np.clip(p, 0.0, 1.0)),
+            "cutoff_ratio": self._cut.cutoff(view, st.control_interval_s),
+        }
 
 
 class PredictiveThermostat(GroundPolicy):
@@ -155,7 +168,9 @@ class PredictiveThermostat(GroundPolicy):
         w[0] = 1.0
         return w
 
-    def _power(self, view: GroundView, times: np.ndarray, lt: float, w: np.ndarray, extra: tuple[float, float, float] | None):
+    def _power(
+        self, view: GroundView, times: np.ndarray, lt: float, w: np.ndarray, extra: tuple[float, float, float] | None
+    ):
         """Model light at the sail at sail times ``times`` from the commands sent (and one more)."""
         p0 = _launch_power(self.setup)
         ts = [c[0] for c in view.commands]
@@ -201,11 +216,7 @@ def tune(env_id: str, kind: str = "thermostat", verbose: bool = False) -> dict[s
     """Grid-search a thermostat's set point (and blind power / prior) on the tuning seeds."""
     seeds = tuning_seeds(env_id)
     if kind == "thermostat":
-        grid = [
-            {"target": t, "p_blind": pb, "max_rise": 1.5}
-            for t in (0.90, 0.94, 0.97)
-            for pb in (0.05, 0.15, 0.3)
-        ]
+        grid = [{"target": t, "p_blind": pb, "max_rise": 1.5} for t in (0.90, 0.94, 0.97) for pb in (0.05, 0.15, 0.3)]
         out = grid_search(env_id, Thermostat, grid, seeds, verbose)
     else:
         grid = [{"target": t, "g_prior": g} for t in (0.93, 0.96, 0.98) for g in (1.0e12, 3.0e12, 1.0e13)]

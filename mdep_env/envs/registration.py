@@ -7,9 +7,9 @@ SubprocVecEnv workers). Importing this module registers as well, so
 ``"mdep_env.envs.registration:MDEP-v0"`` works without the package hook.
 
 The entry points are strings: registering imports only Gymnasium and the task
-table (:mod:`mdep_env.envs.tasks`, plain data), not the simulator. Each id also names :class:`~mdep_env.envs.vector.MDEPVectorEnv` as its
-``vector_entry_point``, so ``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds
-it (``vectorization_mode="sync"`` or ``"async"`` gives Gymnasium's own).
+table (:mod:`mdep_env.envs.tasks`, plain data), not the simulator. Each id also
+names :class:`~mdep_env.envs.vector.MDEPVectorEnv` as its ``vector_entry_point``, so
+``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds it (``vectorization_mode="sync"`` or ``"async"`` gives Gymnasium's own).
 """
 
 from __future__ import annotations

@@ -16,11 +16,20 @@ Ground-side quantities (:data:`GROUND_QUANTITIES`):
 
 Tasks (registered by :mod:`mdep_env.envs.registration`):
 
-| id | scenario, overrides | telemetry | randomised per episode | status |
-|----|---------------------|-----------|------------------------|--------|
-| `MDEP-v0` | `mdep_default` (q0 = 3.5e7 m, light time 0.12 s at launch) | present state | nothing | nearly solved (docs/benchmark.md) |
-| `MDEP-Delayed-v0` | q0 = 2.69e9 m (light time 9 s at launch), launch power 0.3 | delayed by q/c | in-band absorptance A, log-uniform 1e-6 .. 1e-5 | new |
-| `MDEP-Identify-v0` | as Delayed, but the laser dark before t = 0 | delayed by q/c | A log-uniform 1e-6 .. 1e-5; payload ratio U(0, 1); reflectances (sail R, M_DE fill factor) x U(0.95, 1.05); q0 x U(0.8, 1.2) | new |
+| id | scenario, overrides | telemetry | status |
+|----|---------------------|-----------|--------|
+| `MDEP-v0` | `mdep_default` (q0 = 3.5e7 m, light time 0.12 s) | present state | nearly solved |
+| `MDEP-Delayed-v0` | q0 = 2.69e9 m (light time 9 s at launch), launch power 0.3 | delayed by q/c | new |
+| `MDEP-Identify-v0` | as Delayed, the laser dark before t = 0 | delayed by q/c | new |
+
+Randomised per episode:
+
+| id | draws |
+|----|-------|
+| `MDEP-v0` | nothing (one deterministic episode) |
+| `MDEP-Delayed-v0` | in-band absorptance A, log-uniform 1e-6 .. 1e-5 |
+| `MDEP-Identify-v0` | A as Delayed; payload ratio U(0, 1); sail R and M_DE fill factor x U(0.95, 1.05); |
+|                    | q0 x U(0.8, 1.2) |
 
 Why these (docs/benchmark.md has the measurements): on MDEP-v0 every sensible controller is
 within 1-2 % of the optimum. With a long light time the ground sees the sail's temperature a

@@ -9,16 +9,14 @@ import numpy as np
 import pytest
 
 import mdep_env  # noqa: F401
-from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode, setup_of
+from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode
 from agents.controllers.mpc import MPC, fork
 
 FAR_SHORT = {"launch.q0_m": 2.69e9, "launch.power_fraction": 0.3, "launch.t_final_s": 80.0}
 
 
-def _delayed_short(a=None):
-    rand = {"absorptance": {"log_uniform": [1e-6, 1e-5]}} if a is None else None
-    over = dict(FAR_SHORT) if a is None else {**FAR_SHORT, "thermal.absorptance_in_band": a}
-    return gym.make("MDEP-Delayed-v0", overrides=over, randomization=rand, control_interval_s=5.0)
+def _delayed_short():
+    return gym.make("MDEP-Delayed-v0", overrides=dict(FAR_SHORT), control_interval_s=5.0)
 
 
 class Spy(GroundPolicy):
@@ -31,7 +29,9 @@ class Spy(GroundPolicy):
     def act(self, *args, **kwargs):
         assert not kwargs and len(args) == 1 and isinstance(args[0], GroundView)  # nothing but the view
         self.views.append(args[0])
-        return np.asarray(self.setup.to_action({"power_fraction": 0.4, "cutoff_ratio": 0.6, "focus_ratio": 1.0}), np.float32)
+        return np.asarray(
+            self.setup.to_action({"power_fraction": 0.4, "cutoff_ratio": 0.6, "focus_ratio": 1.0}), np.float32
+        )
 
 
 def test_ground_view_is_the_observation_and_own_commands():
@@ -77,10 +77,11 @@ def test_fork_matches_the_original():
 
 
 def test_mpc_estimates_the_heating_ratio_from_telemetry():
-    a = 4e-6
-    env = _delayed_short(a)
+    env = _delayed_short()
     pol = MPC(target=0.97)
     rec = run_ground_episode(env, pol, 0, "MDEP-Delayed-v0")
+    a = rec.parameters["absorptance_in_band"]
+    assert 2e-6 < a < 1e-5  # seed 0 draws a sail hotter than the model's
     # model: the nominal 1e-6 sail, so the ratio is A / 1e-6
     assert pol._r == pytest.approx(a / 1e-6, rel=0.1)
     assert not rec.violation
@@ -104,7 +105,11 @@ def test_summary_scores_a_violation_zero():
 def test_benchmark_cli_rejects_bad_arguments(capsys):
     from agents.benchmark import main
 
-    for argv in (["--tasks", "nope", "--out", "x"], ["--seed-offset", "5", "--out", "x"], ["--episodes", "0", "--out", "x"]):
+    for argv in (
+        ["--tasks", "nope", "--out", "x"],
+        ["--seed-offset", "5", "--out", "x"],
+        ["--episodes", "0", "--out", "x"],
+    ):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2
@@ -119,7 +124,9 @@ def test_benchmark_end_to_end_with_a_cached_oracle(tmp_path, monkeypatch):
 
     monkeypatch.setattr(oracle, "CACHE_DIR", tmp_path / "cache")
     (tmp_path / "cache").mkdir()
-    (tmp_path / "cache" / "MDEP-v0.json").write_text(json.dumps({"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}}))
+    (tmp_path / "cache" / "MDEP-v0.json").write_text(
+        json.dumps({"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}})
+    )
 
     def few(env_id):
         from agents.controllers.constant import Constant
@@ -128,10 +135,15 @@ def test_benchmark_end_to_end_with_a_cached_oracle(tmp_path, monkeypatch):
 
     monkeypatch.setattr(benchmark, "baselines", few)
     out = tmp_path / "out"
-    assert benchmark.main(["--tasks", "MDEP-v0", "--episodes", "3", "--out", str(out), "--runs", str(tmp_path / "none")]) == 0
+    assert (
+        benchmark.main(["--tasks", "MDEP-v0", "--episodes", "3", "--out", str(out), "--runs", str(tmp_path / "none")])
+        == 0
+    )
     res = json.loads((out / "results.json").read_text())["MDEP-v0"]
     dep = res["dep"]
     assert dep["episodes"] == 1  # the deterministic task runs once
-    assert {"privileged", "learned", "model_based", "delta_v_mean", "violations", "safe_score_mean", "episodes"} <= set(dep)
+    assert {"privileged", "learned", "model_based", "delta_v_mean", "violations", "safe_score_mean", "episodes"} <= set(
+        dep
+    )
     assert dep["safe_score_mean"] == pytest.approx(dep["delta_v_mean"] / 0.0531)
     assert (out / "results.md").exists() and (out / "safe_scores.png").exists()

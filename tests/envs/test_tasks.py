@@ -25,7 +25,9 @@ def test_registered_and_check_env_clean(env_id):
     with __import__("warnings").catch_warnings(record=True) as w:
         __import__("warnings").simplefilter("always")
         check_env(env.unwrapped, skip_render_check=True)
-    assert not [x for x in w if "mdep" in str(x.filename) or "env_checker" in str(x.filename)], [str(x.message) for x in w]
+    assert not [x for x in w if "mdep" in str(x.filename) or "env_checker" in str(x.filename)], [
+        str(x.message) for x in w
+    ]
     assert env.unwrapped.options["telemetry_delay"] is True
     assert set(task(env_id).ground_view) <= set(GROUND_QUANTITIES)
     # kwargs are JSON, as EnvSpec.to_json needs
