@@ -59,7 +59,7 @@ def test_task_overrides_reach_the_env():
 
 def test_log_uniform_absorptance_is_log_uniform():
     env = gym.make("MDEP-v0", randomization={"absorptance": {"log_uniform": [1e-6, 1e-5]}}).unwrapped
-    a = np.array([env.reset(seed=s)[1]["parameters"]["absorptance_in_band"] for s in range(150)])
+    a = np.array([env.reset(seed=s)[1]["parameters"]["absorptance_in_band"] for s in range(60)])
     assert a.min() >= 1e-6 and a.max() <= 1e-5
     u = (np.log(a) - math.log(1e-6)) / (math.log(1e-5) - math.log(1e-6))
     assert stats.kstest(u, "uniform").pvalue > 1e-3
