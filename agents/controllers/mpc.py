@@ -33,6 +33,8 @@ from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tunin
 
 __all__ = ["MPC", "fork", "tune", "tuned"]
 
+R_MIN, R_MAX = 0.3, 30.0  # heating ratio against the nominal model: A spans 1e-6..1e-5, the mirrors +-5 %
+
 # Simulator attributes that never change after construction (shared by a fork)
 _SHARED = {"_sk", "_gk", "_th_p", "_th_c", "_par", "scenario", "_sail", "_ground", "_thermal"}
 
@@ -61,15 +63,18 @@ class MPC(GroundPolicy):
         Cut-off over the Doppler threshold.
     r_prior : float
         Heating ratio against the nominal model before telemetry (10: A = 1e-5 on a 1e-6 model).
+    memory : int
+        The ratio in use is the largest of the last ``memory`` estimates, each clipped to
+        [R_MIN, R_MAX].
     """
 
     name = "mpc"
     model_based = True
     estimate = True
 
-    def __init__(self, target: float = 0.98, margin: float = 1.005, r_prior: float = 10.0) -> None:
+    def __init__(self, target: float = 0.98, margin: float = 1.005, r_prior: float = 10.0, memory: int = 3) -> None:
         super().__init__()
-        self.target, self.r_prior = float(target), float(r_prior)
+        self.target, self.r_prior, self.memory = float(target), float(r_prior), int(memory)
         self._cut = _CutoffTracker(margin)
 
     def reset(self, setup=None) -> None:
@@ -77,6 +82,7 @@ class MPC(GroundPolicy):
         self._cut.reset()
         self._sim = None
         self._r = self.r_prior
+        self._rs: list[float] = []
         self._hist: list[tuple[float, float]] = []  # (sail time, model T at the boundary)
 
     def _build(self, view: GroundView) -> None:
@@ -135,7 +141,11 @@ class MPC(GroundPolicy):
         if self.estimate and view.t_seen_s >= dt - 1e-9 and view.T_seen_K > 100.0:
             tm = self._model_T(view.t_seen_s)
             if tm > 100.0:
-                self._r = (view.T_seen_K**4 - T_BG_K**4) / (tm**4 - T_BG_K**4)
+                # clipped to a physical range and the largest of the last few (conservative):
+                # a seen temperature next to a dark model interval otherwise gives r ~ 0
+                r = (view.T_seen_K**4 - T_BG_K**4) / (tm**4 - T_BG_K**4)
+                self._rs.append(min(max(r, R_MIN), R_MAX))
+                self._r = max(self._rs[-self.memory :])
         t_end = min(st.t_final_s, view.t_s + 2.0 * view.light_time_seen_s + 2.0 * dt)
         if t_end <= view.t_s + 1e-9:
             return {"power_fraction": 1.0, "cutoff_ratio": cut}
@@ -157,7 +167,7 @@ class MPC(GroundPolicy):
 
 def tune(env_id: str, verbose: bool = False) -> dict[str, Any]:
     """Grid over the set point on the tuning seeds."""
-    grid = [{"target": t} for t in (0.95, 0.97, 0.985)]
+    grid = [{"target": t} for t in (0.93, 0.95, 0.97, 0.985)]
     out = grid_search(env_id, MPC, grid, tuning_seeds(env_id, 4), verbose)
     save_tuned(env_id, "mpc", out)
     return out
