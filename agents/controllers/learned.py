@@ -8,7 +8,6 @@ action or the observation, so the policy runs on a plain ``gymnasium.make(task_i
 
 from __future__ import annotations
 
-import pickle
 from collections import deque
 from pathlib import Path
 from typing import Any
@@ -56,11 +55,11 @@ def _frame_stack(config: dict[str, Any]) -> int:
 
 
 class LearnedPolicy(GroundPolicy):
-    """A run folder of :mod:`agents.train` (model.zip, vecnormalize.pkl, config.yaml) as a controller.
+    """A run folder of :mod:`agents.train` (model.zip, vecnormalize.npz, config.yaml) as a controller.
 
     It reads only ``view.obs`` (frames stacked as in training when the config stacks them)
-    and returns the raw env action. Works for PPO and, when the folder says so in
-    ``meta.json`` (``"algo"``), SAC and RecurrentPPO.
+    and returns the raw env action. PPO only (``meta.json["algo"]``), loaded without unpickling
+    (:func:`agents.artifacts.load_ppo`); the folder's ``SHA256SUMS`` is checked when it has one.
     """
 
     learned = True
@@ -69,27 +68,38 @@ class LearnedPolicy(GroundPolicy):
         super().__init__()
         import json
 
+        from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
+        from agents.literals import parse_kwargs
+
         self.run_dir = Path(run_dir)
         meta = {}
         if (self.run_dir / "meta.json").exists():
             meta = json.loads((self.run_dir / "meta.json").read_text())
         algo = str(meta.get("algo", "ppo")).lower()
-        if algo == "sac":
-            from stable_baselines3 import SAC as cls
-        elif algo in ("recurrentppo", "recurrent_ppo", "ppo_lstm"):
-            from sb3_contrib import RecurrentPPO as cls
-        else:
-            from stable_baselines3 import PPO as cls
+        if algo != "ppo":
+            # SB3's SAC/RecurrentPPO.load unpickle the zip's entries; only PPO has a loader that does not
+            raise UnsafeFileError(f"{self.run_dir}: algo {algo!r} has no safe loader yet (PPO only)")
         self.algo = algo
-        self.model = cls.load(str(self.run_dir / model), device="cpu")
-        self.name = name or f"{algo}:{self.run_dir.name}"
-        self.vecnorm = None
-        if (self.run_dir / "vecnormalize.pkl").exists():
-            with open(self.run_dir / "vecnormalize.pkl", "rb") as fh:
-                self.vecnorm = pickle.load(fh)
+        if (self.run_dir / CHECKSUM_FILE).exists():
+            verify_checksums(self.run_dir, required=(model, "config.yaml"))
         cfg = {}
         if (self.run_dir / "config.yaml").exists():
             cfg = yaml.safe_load((self.run_dir / "config.yaml").read_text()) or {}
+        key = next((k for k in cfg if k != "agents"), None)
+        hp = dict(cfg.get(key) or {}) if key else {}
+        if "policy_kwargs" in hp:
+            hp["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{self.run_dir}/config.yaml: policy_kwargs")
+        self.model = load_ppo(self.run_dir / model, hp=hp, device="cpu")
+        self.name = name or f"{algo}:{self.run_dir.name}"
+        self.vecnorm = None
+        npz = self.run_dir / "vecnormalize.npz"
+        if npz.exists():
+            self.vecnorm = NormalizationStats.load(npz)
+        elif npz.with_suffix(".pkl").exists():
+            raise UnsafeFileError(
+                f"{npz.with_suffix('.pkl')} is a pickle and is not read; if you trust it, convert it once: "
+                f"python -m agents.artifacts convert {npz.with_suffix('.pkl')} {npz}"
+            )
         self.stack = _frame_stack(cfg)
         self._frames: deque = deque(maxlen=self.stack)
         self._lstm = None
