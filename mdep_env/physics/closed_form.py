@@ -89,7 +89,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import integrate, optimize, special
 
 from mdep_env.physics.constants import C_M_S
 
@@ -697,6 +696,7 @@ def capture_work_m(
     ``W = q - 2 L0`` for q <= L0 and ``-L0^2 / q`` beyond (W(inf) = 0).
     "none": W = q.
     """
+    from scipy import special
     q = np.asarray(q_m, dtype=float)
     if diffraction == "none":
         w = q.copy()
@@ -717,6 +717,7 @@ def _gaussian_tail_m(q: NDArray[np.float64], k: float) -> NDArray[np.float64]:
 
     Small (no cancellation) for q below the capture distance, where F ~ 1.
     """
+    from scipy import special
     sk = math.sqrt(k)
     return q * np.exp(-k / q**2) - math.sqrt(math.pi) * sk * special.erfc(sk / q)
 
@@ -863,6 +864,7 @@ def _integrate_piecewise(
 
     Returns (t, y) at ``t_eval`` (or just at t_end when ``t_eval`` is None).
     """
+    from scipy import integrate
     pts = np.array([t_end]) if t_eval is None else np.asarray(t_eval, dtype=float)
     ys = np.empty((y0.size, pts.size))
     t0, y_start = 0.0, np.asarray(y0, dtype=float)
@@ -956,6 +958,7 @@ def nonrelativistic_dep_launch(
     -------
     NonrelativisticDEPResult
     """
+    from scipy import integrate, optimize
     p = protocol if protocol is not None else LaunchProtocol()
     g0 = _acceleration_m_s2(p.power_W, p.total_mass_kg, reflect, absorb)
     scale = _capture_scale(p, diffraction)

@@ -384,7 +384,9 @@ def test_laser_step_after_the_last_creation_keeps_the_order():
     perfect sail, the power changes only): the kinks it leaves must still be stepped onto.
     Pruning each successor chain one level after the last live component cost 1.3e-8 here."""
     s0, steps0 = rs.randomised_launch(0)
-    s = s0.replace({"sail.mirror": "perfect", "launch.t_final_s": 2.3})
+    perfect = {"sail.mirror": "perfect", "sail.reflectance": 1.0, "sail.absorptance": 0.0}
+    perfect.update({"sail.band_lo_ratio": 0.5, "sail.band_hi_ratio": 1.0})  # the fields a perfect sail does not read
+    s = s0.replace({**perfect, "launch.t_final_s": 2.3})
     steps = [(t, {"power_fraction": c["power_fraction"]}) for t, c in steps0 if t < 2.3]
     coarse, fine = (rs.reference_for_scenario(s, steps, round_trip_fraction=r) for r in (0.4, 0.2))
     assert fine.sink_front_s < 2.0  # no component is created after ~1.9 s
