@@ -189,6 +189,15 @@ def _emitted_J(info: dict[str, Any]) -> float:
     return float("nan")
 
 
+
+def finish_record(rec: EpisodeRecord, info: dict[str, Any], terminated: bool) -> None:
+    """Book an episode's last info into its record (final Delta v/c, peak T, laser energy)."""
+    rec.terminated = bool(terminated)
+    rec.delta_v_over_c = float(info["delta_v_over_c"])
+    tp = info.get("T_peak_K")
+    rec.T_peak_K = float(tp) if tp is not None else float("nan")
+    rec.laser_energy_J = _emitted_J(info)
+
 def run_episode(env: gym.Env, policy, seed: int, env_id: str = "", options: dict | None = None) -> EpisodeRecord:
     """Run one episode of ``policy`` on ``env`` from ``reset(seed=seed)`` and record it."""
     obs, info = env.reset(seed=seed, options=options)
@@ -216,9 +225,5 @@ def run_episode(env: gym.Env, policy, seed: int, env_id: str = "", options: dict
         log(info)
         if terminated or truncated:
             break
-    rec.terminated = bool(terminated)
-    rec.delta_v_over_c = float(info["delta_v_over_c"])
-    tp = info.get("T_peak_K")
-    rec.T_peak_K = float(tp) if tp is not None else float("nan")
-    rec.laser_energy_J = _emitted_J(info)
+    finish_record(rec, info, terminated)
     return rec

@@ -26,7 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.common import EpisodeRecord, _emitted_J
+from agents.common import EpisodeRecord, finish_record
 
 __all__ = ["GroundPolicy", "GroundSetup", "GroundView", "run_ground_episode", "setup_of"]
 
@@ -250,9 +250,5 @@ def run_ground_episode(
         log(info)
         if terminated or truncated:
             break
-    rec.terminated = bool(terminated)
-    rec.delta_v_over_c = float(info["delta_v_over_c"])
-    tp = info.get("T_peak_K")
-    rec.T_peak_K = float(tp) if tp is not None else math.nan
-    rec.laser_energy_J = _emitted_J(info)
+    finish_record(rec, info, terminated)
     return rec
