@@ -31,6 +31,16 @@ def _is_shipped(folder: Path) -> bool:
     return folder.resolve().parent == SHIPPED_POLICIES_DIR
 
 
+def run_hyperparameters(cfg: Path) -> dict:
+    """A run folder's config.yaml: the env id's hyper-parameters, ``policy_kwargs`` parsed as a literal."""
+    data = yaml.safe_load(cfg.read_text()) or {}
+    key = next((k for k in data if k != "agents"), None)
+    hp = dict(data.get(key) or {}) if key else {}
+    if "policy_kwargs" in hp:
+        hp["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{cfg}: {key}.policy_kwargs")
+    return hp
+
+
 class PPOPolicy(Policy):
     """Load ``model.zip`` (or ``model``), ``vecnormalize.npz`` and ``config.yaml`` of a run folder.
 
@@ -89,11 +99,7 @@ class PPOPolicy(Policy):
         cfg = self.run_dir / "config.yaml"
         if not cfg.exists():
             return {}, None, {}
-        data = yaml.safe_load(cfg.read_text()) or {}
-        key = next((k for k in data if k != "agents"), None)
-        hp = dict(data.get(key) or {}) if key else {}
-        if "policy_kwargs" in hp:
-            hp["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{cfg}: {key}.policy_kwargs")
+        hp = run_hyperparameters(cfg)
         wrapper, wrapper_kwargs = None, {}
         w = hp.get("env_wrapper")
         if w:

@@ -69,7 +69,7 @@ class LearnedPolicy(GroundPolicy):
         import json
 
         from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
-        from agents.literals import parse_kwargs
+        from agents.policy import run_hyperparameters
 
         self.run_dir = Path(run_dir)
         meta = {}
@@ -83,12 +83,10 @@ class LearnedPolicy(GroundPolicy):
         if (self.run_dir / CHECKSUM_FILE).exists():
             verify_checksums(self.run_dir, required=(model, "config.yaml"))
         cfg = {}
+        hp = {}
         if (self.run_dir / "config.yaml").exists():
             cfg = yaml.safe_load((self.run_dir / "config.yaml").read_text()) or {}
-        key = next((k for k in cfg if k != "agents"), None)
-        hp = dict(cfg.get(key) or {}) if key else {}
-        if "policy_kwargs" in hp:
-            hp["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{self.run_dir}/config.yaml: policy_kwargs")
+            hp = run_hyperparameters(self.run_dir / "config.yaml")
         self.model = load_ppo(self.run_dir / model, hp=hp, device="cpu")
         self.name = name or f"{algo}:{self.run_dir.name}"
         self.vecnorm = None
