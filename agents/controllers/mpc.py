@@ -167,8 +167,8 @@ class MPC(GroundPolicy):
 
 def tune(env_id: str, verbose: bool = False) -> dict[str, Any]:
     """Grid over the set point on the tuning seeds."""
-    grid = [{"target": t} for t in (0.93, 0.95, 0.97, 0.985)]
-    out = grid_search(env_id, MPC, grid, tuning_seeds(env_id, 4), verbose)
+    grid = [{"target": t} for t in (0.8, 0.88, 0.93, 0.97)]
+    out = grid_search(env_id, MPC, grid, tuning_seeds(env_id), verbose)
     save_tuned(env_id, "mpc", out)
     return out
 

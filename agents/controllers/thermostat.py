@@ -216,10 +216,10 @@ def tune(env_id: str, kind: str = "thermostat", verbose: bool = False) -> dict[s
     """Grid-search a thermostat's set point (and blind power / prior) on the tuning seeds."""
     seeds = tuning_seeds(env_id)
     if kind == "thermostat":
-        grid = [{"target": t, "p_blind": pb, "max_rise": 1.5} for t in (0.90, 0.94, 0.97) for pb in (0.05, 0.15, 0.3)]
+        grid = [{"target": t, "p_blind": pb, "max_rise": 1.5} for t in (0.7, 0.8, 0.9, 0.97) for pb in (0.05, 0.15, 0.3)]
         out = grid_search(env_id, Thermostat, grid, seeds, verbose)
     else:
-        grid = [{"target": t, "g_prior": g} for t in (0.93, 0.96, 0.98) for g in (1.0e12, 3.0e12, 1.0e13)]
+        grid = [{"target": t, "g_prior": g} for t in (0.8, 0.88, 0.93, 0.98) for g in (1.0e12, 3.0e12, 1.0e13)]
         out = grid_search(env_id, PredictiveThermostat, grid, seeds, verbose)
     save_tuned(env_id, kind, out)
     return out
