@@ -1,12 +1,13 @@
 # PPO on MDEP-Identify-v0's raw action space (power, cut-off, focus as the env defines them): no heuristic
-# inside. Training-only reward term: agents.controllers.learned.SafetyMarginReward (-20 x the excess of the
-# step's peak over 0.98 T_limit). Headline rows of docs/benchmark.md; 5 training seeds (0-4):
-#   for s in 0 1 2 3 4; do nice -n 10 python -m agents.train --config configs/ppo/identify.yaml --seed $s \
-#       --out runs/ppo_identify_s$s --max-minutes 13 --no-progress; done
-# The budget (13 min per seed on 2 shared cores) was set by the session's deadline, not by convergence.
+# inside. Training-only reward (agents.controllers.learned.SafetyMarginReward): -20 x the excess of the
+# step's true peak over 0.98 T_limit, and the first step past T_limit ends the episode and takes back
+# everything it earned plus 0.5 (an overheated launch scores 0 in the benchmark). Headline rows of
+# docs/benchmark.md; 5 training seeds (0-4), 400k steps each:
+#   for s in 0 1 2 3 4; do nice -n 5 python -m agents.train --config configs/ppo/identify.yaml --seed $s \
+#       --out runs/ppo_identify_s$s --no-progress; done
 MDEP-Identify-v0:
   n_envs: 8
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 4e5
   policy: 'MlpPolicy'
   n_steps: 256            # x 8 envs = 2048 steps per update
   batch_size: 256
@@ -24,7 +25,8 @@ MDEP-Identify-v0:
     - agents.controllers.learned.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98
-# settings of agents.train (rl-zoo3 ignores this key); frequencies in env steps
+        forfeit: true
+        violation_penalty: 0.5
 agents:
   seed: 0
   vec_env: dummy
