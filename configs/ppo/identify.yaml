@@ -2,12 +2,12 @@
 # inside. Training-only reward (agents.controllers.learned.SafetyMarginReward): -20 x the excess of the
 # step's true peak over 0.98 T_limit, and the first step past T_limit ends the episode and takes back
 # everything it earned plus 0.5 (an overheated launch scores 0 in the benchmark). Headline rows of
-# docs/benchmark.md; 5 training seeds (0-4), 400k steps each:
+# docs/benchmark.md; 5 training seeds (0-4), 300k steps each:
 #   for s in 0 1 2 3 4; do nice -n 5 python -m agents.train --config configs/ppo/identify.yaml --seed $s \
 #       --out runs/ppo_identify_s$s --no-progress; done
 MDEP-Identify-v0:
   n_envs: 8
-  n_timesteps: !!float 4e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_steps: 256            # x 8 envs = 2048 steps per update
   batch_size: 256
