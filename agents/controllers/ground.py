@@ -8,12 +8,9 @@ in the view (``beta_seen`` ...) is decoded from the observation alone, with the 
 normalisations the env uses. The true state stays in ``info``, which the runner logs into an
 :class:`agents.common.EpisodeRecord` and hands only to controllers marked ``privileged``.
 
-Caveat on the present env (``mdep_env/envs/mdep.py``, owned by another change): with
-``telemetry_delay=True`` observation entry 6 (the step's peak temperature) is the peak of the
-whole control interval that contains the seen sail time, up to one interval of sail time the
-ground has not seen yet, and the other delayed entries interpolate towards the next snapshot.
-The controllers here use entry 6 as the ground's measurement; once the env's telemetry is
-fixed they see the fixed values with no change to this module.
+With ``telemetry_delay=True`` the observation is the newest solver node whose light has reached
+the ground, and entry 6 the highest node temperature heard since the previous decision (see the
+MDEP-v0 docstring): nothing the ground has not seen yet enters the view.
 """
 
 from __future__ import annotations
