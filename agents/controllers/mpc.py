@@ -33,6 +33,7 @@ from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tunin
 
 __all__ = ["MPC", "fork", "tune", "tuned"]
 
+SUBSTEPS = 10  # model temperature samples per control interval (for the heating-ratio estimate)
 R_MIN, R_MAX = 0.3, 30.0  # heating ratio against the nominal model: A spans 1e-6..1e-5, the mirrors +-5 %
 
 # Simulator attributes that never change after construction (shared by a fork)
@@ -131,9 +132,14 @@ class MPC(GroundPolicy):
                 ground_time_s=tc,
                 **{k: v for k, v in c.items() if k in ("power_fraction", "cutoff_ratio", "focus_ratio")},
             )
-            if sim.state.t_s < view.t_s - 1e-9:
-                s = sim.advance_to(view.t_s)
-                self._hist.append((s.t_s, float(s.temperature_K)))
+            # in sub-steps: the seen temperature is compared with the model's at the seen sail
+            # time, anywhere inside an interval, and the temperature follows the power within ~1 s
+            t0 = sim.state.t_s
+            for k in range(1, SUBSTEPS + 1):
+                tk = t0 + (view.t_s - t0) * k / SUBSTEPS
+                if sim.state.t_s < tk - 1e-9:
+                    s = sim.advance_to(tk)
+                    self._hist.append((s.t_s, float(s.temperature_K)))
         cut = self._cut.cutoff(view, dt)
         if st.T_limit_K is None:
             return {"power_fraction": 1.0, "cutoff_ratio": cut}

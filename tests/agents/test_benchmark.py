@@ -76,11 +76,6 @@ def test_fork_matches_the_original():
     assert sim.state.t_s == 35.0  # the original did not move
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the MPC's heating-ratio estimator was written against the leaky delayed telemetry (issue 11); on the "
-    "fixed observation it overestimates A by ~3x (12.7 vs 4.3) and must be re-tuned",
-)
 def test_mpc_estimates_the_heating_ratio_from_telemetry():
     env = _delayed_short()
     pol = MPC(target=0.97)
