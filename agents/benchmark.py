@@ -320,6 +320,19 @@ def markdown(results: dict[str, Any]) -> str:
             f"\nBest model-free non-privileged baseline: **{best}**; "
             f"best non-privileged: **{meta.get('best_non_privileged_baseline')}**.\n"
         )
+        runs = [(k, v) for k, v in res.items() if k != "_meta" and v.get("aggregate") is False]
+        if runs:
+            lines.append("| training run | steps | wall s | steps/s | violations | safe score mean |")
+            lines.append("|---|---|---|---|---|---|")
+            for k, v in runs:
+                steps, wall = v.get("train_steps"), v.get("train_wall_s")
+                rate = f"{steps / wall:.0f}" if steps and wall else ""
+                wall_txt = f"{wall:.0f}" if wall else ""
+                lines.append(
+                    f"| {k} | {steps} | {wall_txt} | {rate} | {v['violations']}/{v['episodes']} | "
+                    f"{v['safe_score_mean']:.3f} |"
+                )
+            lines.append("")
     return "\n".join(lines)
 
 
