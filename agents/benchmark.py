@@ -228,7 +228,8 @@ def evaluate_task(
     for group, dirs in _training_runs(runs_dir, env_id).items():
         per_run, per_ep, walls, steps = [], [], [], []
         for d in dirs:
-            rows, cpu_step, pol = _episodes(env, lambda d=d: LearnedPolicy(d), seeds, env_id, setup)
+            loaded = LearnedPolicy(d)  # loaded once: reset() clears its per-episode state
+            rows, cpu_step, pol = _episodes(env, lambda p=loaded: p, seeds, env_id, setup)
             s = _summary(rows, oracle)
             meta = json.loads((d / "meta.json").read_text())
             res[f"{group}/{d.name}"] = {
@@ -268,7 +269,8 @@ def evaluate_task(
         if verbose:
             print(env_id, group, {k: agg[k] for k in ("safe_score_mean", "violations", "training_seeds")}, flush=True)
     if env_id in SHIPPED and (SHIPPED[env_id] / "model.zip").exists():
-        rows, cpu_step, pol = _episodes(env, lambda: LearnedPolicy(SHIPPED[env_id]), seeds, env_id, setup)
+        shipped = LearnedPolicy(SHIPPED[env_id])
+        rows, cpu_step, pol = _episodes(env, lambda: shipped, seeds, env_id, setup)
         res["shipped"] = {
             **_labels(pol),
             **_summary(rows, oracle),

@@ -38,9 +38,10 @@ def score_runs(env_id: str, run_dirs: list[Path], seeds: list[int]) -> list[dict
     rows = []
     for d in run_dirs:
         t0 = time.process_time()
+        pol = LearnedPolicy(d)  # loaded once: reset() clears its per-episode state
         safe, viol = [], 0
         for s in seeds:
-            r = run_ground_episode(env, LearnedPolicy(d), s, env_id, setup)
+            r = run_ground_episode(env, pol, s, env_id, setup)
             viol += bool(r.violation)
             safe.append(0.0 if r.violation else r.delta_v_over_c)
         rows.append(
