@@ -24,8 +24,11 @@ from mdep_env.envs.config import (
     RANDOMIZATION_KEYS,
     _env_options,
     _randomization,
+    check_randomization_budget,
+    drawn_overrides,
     load_env_scenario,
 )
+from mdep_env.physics.budget import max_reflectance
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
@@ -285,6 +288,9 @@ class MDEPEnv(gym.Env):
         self._record = "spectrum" if opt["telemetry_delay"] else None
         self._base_sim = self._make_sim(s, self._th, record=self._record)
         self._sim = self._base_sim
+        # no reset may draw past the solver budget: the whole box of draws is checked now
+        self._checked_rand: dict[str, tuple[str, float, float]] | None = None
+        self._check_box(self._rand, s, "randomization")
 
         # constants of the nominal scenario
         self._t_f = s.launch.t_final_s
@@ -364,6 +370,14 @@ class MDEPEnv(gym.Env):
         self._renderer = None
 
     # ---------------------------------------------------------------- set-up helpers
+    def _check_box(self, rand: Mapping[str, tuple[str, float, float]], s: Scenario, where: str) -> None:
+        """Refuse a randomisation any of whose draws is past the solver budget (see config.check_randomization_budget)."""
+        if not rand:
+            return
+        th = self._th
+        r_sail = max_reflectance(th.mirror) if th is not None and th.mirror is not None else None
+        check_randomization_budget(s, rand, where, record=self._record, sail_reflectance=r_sail)
+
     @staticmethod
     def _make_sim(s: Scenario, th, sail: Mirror | None = None, record: str | None = None) -> Simulator:
         if sail is None and th is not None:
@@ -397,8 +411,7 @@ class MDEPEnv(gym.Env):
         if "reflectance" in rand:
             f_sail = draw("reflectance", 1.0)
             f_ground = draw("reflectance", 1.0)
-            if s.ground_mirror.mirror != "none":
-                over["ground_mirror.fill_factor"] = min(1.0, s.ground_mirror.fill_factor * f_ground)
+            over.update(drawn_overrides(s, ground_reflectance_factor=f_ground))
         if "absorptance" in rand:
             if self._th is not None and (s.extra.get("thermal") or {}).get("model", "band") == "band":
                 from mdep_env.physics.sail_thermal import thermal_config
@@ -418,15 +431,16 @@ class MDEPEnv(gym.Env):
                     1.0 - s.sail.reflectance, max(0.0, draw("absorptance", s.sail.absorptance))
                 )
         if "q0" in rand:
-            over["launch.q0_m"] = max(1e-3, draw("q0", s.launch.q0_m))
+            over.update(drawn_overrides(s, q0_m=draw("q0", s.launch.q0_m)))
         if "payload_ratio" in rand:
-            over["sail.payload_ratio"] = max(0.0, draw("payload_ratio", s.sail.payload_ratio))
+            over.update(drawn_overrides(s, payload_ratio=draw("payload_ratio", s.sail.payload_ratio)))
         if over:
             s = s.replace(over)
         if th_over:
             data = s.to_dict()
             data["thermal"] = {**(data.get("thermal") or {}), **th_over}
-            s = build_scenario(data, name=s.name)
+            # only the thermal section changed: the others (the randomisation box) were checked already
+            s = build_scenario(data, name=s.name, _valid_extra=frozenset(set(s.extra) - {"thermal"}))
         th = self._th
         changed = set(overrides) | set(over)
         if th is not None and (th_over or changed & _THERMAL_KEYS):
@@ -438,7 +452,11 @@ class MDEPEnv(gym.Env):
         self._params = self._nominal_params(s, th)
         self._params["sail_reflectance_factor"] = f_sail
         self._params["ground_reflectance_factor"] = f_ground
-        return self._make_sim(s, th, sail, record=self._record)
+        try:
+            return self._make_sim(s, th, sail, record=self._record)
+        except ScenarioError as exc:  # a backstop: the box was checked when the randomisation was given
+            drawn = ", ".join(f"{k} = {v:.6g}" for k, v in self._params.items() if isinstance(v, float))
+            raise ScenarioError(f"the episode drawn at this reset ({drawn}) is refused: {exc}") from None
 
     @staticmethod
     def _nominal_params(s: Scenario, th) -> dict[str, float]:
@@ -526,8 +544,10 @@ class MDEPEnv(gym.Env):
                 raise ScenarioError(
                     f"unknown reset option(s) {short_repr(unknown)}; known: 'randomization', 'overrides'"
                 )
+            where = "randomization"
             if options.get("randomization") is not None:
-                rand = _randomization(options["randomization"], self.scenario, "options.randomization")
+                where = "options.randomization"
+                rand = _randomization(options["randomization"], self.scenario, where)
             ov = options.get("overrides") or {}
             if not isinstance(ov, Mapping):
                 raise ScenarioError(
@@ -542,6 +562,11 @@ class MDEPEnv(gym.Env):
                         f"allowed sections {', '.join(SCHEMA)}"
                     )
             overrides = dict(ov)
+            if overrides:
+                self._check_box(rand, self.scenario.replace(overrides), where)
+            elif rand is not self._rand and rand != self._checked_rand:
+                self._check_box(rand, self.scenario, where)
+                self._checked_rand = rand  # a repeated options.randomization is checked once
         self._sim = self._episode_sim(rand, overrides)
         sim = self._sim
         st = sim.reset()

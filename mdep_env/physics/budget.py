@@ -31,6 +31,7 @@ import numpy as np
 
 from mdep_env.physics import closed_form as cf
 from mdep_env.physics.constants import C_M_S
+from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
 from mdep_env.scenario import Scenario, ScenarioError
 
 STEPS_PER_ROUND_TRIP = 3.0  # accepted steps per round trip while light is recycled (seed: 2-4)
@@ -64,13 +65,27 @@ class WorkEstimate:
     seconds: float
 
 
-def _lifetime_round_trips(s: Scenario, beta: np.ndarray) -> np.ndarray:
+def max_reflectance(m: Mirror) -> float:
+    """The highest reflectance of a mirror at any frequency (1 for a type it does not know)."""
+    if isinstance(m, ConstantMirror):
+        return float(m.R)
+    if isinstance(m, BandMirror):
+        return float(max(m.R_in, m.R_out))
+    if isinstance(m, TabulatedMirror):
+        return float(np.max(m.kernel().table[0]))
+    return 1.0
+
+
+def _lifetime_round_trips(s: Scenario, beta: np.ndarray, sail_reflectance: float | None) -> np.ndarray:
     """Round trips a component born now survives before its power or frequency leaves the cavity."""
     g = s.ground_mirror
     if g.mirror == "none":
         return np.ones_like(beta)
     r_ground = g.reflectance if g.mirror == "constant" else 1.0
-    r_sail = s.sail.reflectance if s.sail.mirror in ("constant", "band") else 1.0
+    if sail_reflectance is not None:
+        r_sail = sail_reflectance
+    else:
+        r_sail = s.sail.reflectance if s.sail.mirror in ("constant", "band") else 1.0
     r_trip = g.fill_factor * r_ground * r_sail
     life = np.full_like(beta, math.inf)
     if s.solver.power_tol > 0.0 and r_trip < 1.0:
@@ -85,13 +100,15 @@ def _lifetime_round_trips(s: Scenario, beta: np.ndarray) -> np.ndarray:
     return life
 
 
-def estimate_work(s: Scenario, record: str | None = "nodes") -> WorkEstimate:
+def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None) -> WorkEstimate:
     """Estimate the cost of integrating scenario ``s`` (see the module docstring); takes ~1 ms.
 
     Parameters
     ----------
     s : the validated scenario.
     record : the simulator's record level ("nodes", "spectrum" or None): records cost memory.
+    sail_reflectance : the sail's highest reflectance when the simulator is given a sail mirror of
+        its own (a thermal model's, a randomised one: :func:`max_reflectance`); None: the scenario's.
     """
     tf = s.launch.t_final_s
     q0 = s.launch.q0_m
@@ -109,7 +126,7 @@ def estimate_work(s: Scenario, record: str | None = "nodes") -> WorkEstimate:
     dt = np.diff(t)
     trips = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * dt)])
     n_trips = float(trips[-1])
-    life = _lifetime_round_trips(s, beta)
+    life = _lifetime_round_trips(s, beta, sail_reflectance)
     live = np.minimum(trips + 1.0, life)
     # steps: the fronts (a few per round trip), the step-size cap, and the smooth floor
     recycled = 0.0 if s.ground_mirror.mirror == "none" else 1.0
@@ -130,7 +147,7 @@ def estimate_work(s: Scenario, record: str | None = "nodes") -> WorkEstimate:
                         memory_MB=(hist + rec) / 1e6, seconds=seconds)
 
 
-def check_budget(s: Scenario, record: str | None = "nodes") -> WorkEstimate:
+def check_budget(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None) -> WorkEstimate:
     """The estimate of :func:`estimate_work`, or a one-line ScenarioError past the budget.
 
     Raises
@@ -139,7 +156,7 @@ def check_budget(s: Scenario, record: str | None = "nodes") -> WorkEstimate:
         If the estimated work exceeds ``solver.max_work`` or the memory ``solver.max_memory_MB``;
         the message gives the estimate, its cause and the knobs that change it.
     """
-    e = estimate_work(s, record)
+    e = estimate_work(s, record, sail_reflectance)
     why = (f"{e.round_trips:.3g} light round trips (q0 = {s.launch.q0_m:g} m, t_final = {s.launch.t_final_s:g} s) "
            f"with up to {e.live_components_max:.3g} live components, {e.steps:.3g} steps")
     if not e.work <= s.solver.max_work:  # NaN or inf (q0 -> 0) is refused too

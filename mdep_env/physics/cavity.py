@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from mdep_env.physics import kernel as K
-from mdep_env.physics.budget import check_budget
+from mdep_env.physics.budget import check_budget, max_reflectance
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
@@ -275,7 +275,7 @@ class Simulator:
         self.record = record
         s = self.scenario
         #: the a-priori cost of the launch; past solver.max_work / max_memory_MB this raises ScenarioError
-        self.work_estimate = check_budget(s, record)
+        self.work_estimate = check_budget(s, record, max_reflectance(sail) if sail is not None else None)
         self._sail = sail if sail is not None else sail_mirror(s)
         g, b, design = ground if ground is not None else ground_mirror(s)
         self._ground, self._b, self._cut_design = g, b, design
