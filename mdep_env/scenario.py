@@ -478,6 +478,10 @@ def _cross_checks(s: Scenario) -> None:
             f"ground_mirror.mirror = {short_repr(gm)} is not allowed; allowed 'highpass', 'none', 'constant', "
             "or a mirror design under configs/mirrors/ (e.g. 'M_DE')"
         )
+    if sm not in ("perfect", "band", "constant"):
+        _check_design("sail.mirror", sm)
+    if gm not in ("highpass", "none", "constant"):
+        _check_design("ground_mirror.mirror", gm)
     if s.sail.reflectance + s.sail.absorptance > 1.0:
         raise ScenarioError(
             f"sail.reflectance + sail.absorptance = {s.sail.reflectance + s.sail.absorptance} "
@@ -488,6 +492,16 @@ def _cross_checks(s: Scenario) -> None:
             f"sail.band_lo_ratio = {s.sail.band_lo_ratio!r} must be below sail.band_hi_ratio = "
             f"{s.sail.band_hi_ratio!r}; allowed lo < hi"
         )
+
+
+def _check_design(path: str, name: str) -> None:
+    """Read a design file now (bounded, cached by modification time), so a bad one is refused with its field."""
+    from mdep_env.optics.stacks import DesignError, load_design
+
+    try:
+        load_design(name)
+    except (DesignError, YAMLInputError) as exc:
+        raise ScenarioError(f"{path}: {exc}") from None  # the message starts with the file
 
 
 def _is_design(name: str) -> bool:

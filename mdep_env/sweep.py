@@ -37,7 +37,6 @@ deterministic: serially (``--serial``, no Ray), embedded or on a cluster, a row'
 
 from __future__ import annotations
 
-import argparse
 import copy
 import csv
 import itertools
@@ -52,9 +51,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from mdep_env.cli_errors import ArgumentParser, bounded_int, run_command
 from mdep_env.scenario import SCENARIO_DIR, Scenario, ScenarioError, load_scenario
+from mdep_env.yaml_input import load_yaml_file
 
 __all__ = [
     "MAX_LAUNCHES",
@@ -187,8 +187,7 @@ def _resolve_scenario(ref: Any, grid_dir: Path) -> dict[str, Any]:
         p = SCENARIO_DIR / f"{ref}.yaml"
     if not p.exists():
         raise GridError(f"scenario = {ref!r}: no such scenario ({p} does not exist)")
-    with open(p) as fh:
-        data = yaml.safe_load(fh) or {}
+    data = load_yaml_file(p) or {}
     if not isinstance(data, Mapping):
         raise GridError(f"scenario = {ref!r}: {p} is not a mapping")
     data = dict(data)
@@ -210,8 +209,7 @@ def load_grid(source: str | Path | Mapping[str, Any]) -> Grid:
         path = Path(source)
         if not path.exists():
             raise GridError(f"grid file {str(path)!r} does not exist")
-        with open(path) as fh:
-            data = yaml.safe_load(fh) or {}
+        data = load_yaml_file(path) or {}
         grid_dir = path.resolve().parent
         if not isinstance(data, Mapping):
             raise GridError(f"{path}: a grid file must be a mapping")
@@ -471,17 +469,15 @@ def write_table(results: Sequence[LaunchResult], keys: Sequence[str], out: str |
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="mdep sweep", description=__doc__.splitlines()[0])
+    p = ArgumentParser(prog="mdep sweep", description=__doc__.splitlines()[0])
     p.add_argument("grid", help="grid file (YAML), e.g. configs/grids/cutoff.yaml")
     p.add_argument("--address", default=None, help="attach to a running Ray cluster: auto, HOST:PORT or ray://HOST:PORT")
     p.add_argument("--out", default=None, help="output folder (default out/sweep-<grid name>)")
-    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the embedded Ray instance (default: all)")
+    p.add_argument("--num-cpus", type=bounded_int(1, 4096), default=None,
+                   help="CPUs of the embedded Ray instance (default: all)")
     p.add_argument("--serial", action="store_true", help="run the launches in a plain loop, without Ray")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
-    if a.num_cpus is not None and a.num_cpus < 1:
-        print(f"mdep sweep: --num-cpus = {a.num_cpus} is out of range; allowed >= 1", file=sys.stderr)
-        return 2
     try:
         grid = load_grid(a.grid)
         launches = validate(grid)
@@ -518,4 +514,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_command(main, "mdep sweep"))

@@ -107,7 +107,16 @@ def limited(tmp_path_factory):
     with open(big, "w") as fh:
         fh.write("sail:\n  mass_kg: 0.01\n")
         fh.write(("# " + "x" * 98 + "\n") * 30_000)  # 3 MB
+    design_bomb = tmp / "design_bomb.yaml"
+    design_bomb.write_text(f"name: x\nlayers: {bomb_yaml()}\n")
+    big_design = tmp / "big_design.yaml"
+    big_design.write_text("name: x\n" + ("# " + "x" * 98 + "\n") * 30_000)
+    grid_bomb = tmp / "grid_bomb.yaml"
+    grid_bomb.write_text(f"scenario: seed\ngrid:\n  launch.q0_m: {bomb_yaml()}\n")
     cases = {
+        "design_bomb": ("mdep_env.cli", ["simulate", "--set", f"sail.mirror={design_bomb}"]),
+        "big_design": ("mdep_env.cli", ["simulate", "--set", f"ground_mirror.mirror={big_design}"]),
+        "grid_bomb": ("mdep_env.cli", ["sweep", str(grid_bomb), "--serial"]),
         "bomb_file": ("mdep_env.cli", ["simulate", str(bomb)]),
         "bomb_set": ("mdep_env.cli", ["simulate", "--set", f"sail.mirror={bomb_yaml()}"]),
         "big_file": ("mdep_env.cli", ["simulate", str(big)]),
@@ -120,6 +129,9 @@ def limited(tmp_path_factory):
 @pytest.mark.parametrize(
     ("case", "needles"),
     [
+        ("design_bomb", ["sail.mirror: ", "design_bomb.yaml:2:", "expands to more than 100000 values"]),
+        ("big_design", ["ground_mirror.mirror: ", "big_design.yaml: larger than 1000000 bytes"]),
+        ("grid_bomb", ["grid_bomb.yaml:3:", "expands to more than 100000 values"]),
         ("bomb_file", ["bomb.yaml:2:", "expands to more than 100000 values"]),
         ("bomb_set", ["--set sail.mirror:1:", "expands to more than"]),
         ("big_file", ["big.yaml", "larger than 1000000 bytes"]),
@@ -191,6 +203,59 @@ def test_yaml_errors_are_one_line_with_file_and_line(tmp_path, capsys, text, nee
     assert time.perf_counter() - t0 < CASE_SECONDS
     assert rc == 2
     assert_one_line_error(err, path, *needles)
+
+
+@pytest.mark.parametrize(
+    ("text", "needles"),
+    [
+        ("name: x\nlayers: [1, 2\n", [":3:1:", "expected"]),
+        ("name: x\nname: y\nlayers: []\n", [":2:1:", "duplicated key 'name'"]),
+        ("name: x\nlayers: !!python/object/apply:os.system ['echo pwned']\n", [":2:9:", "no !!python"]),
+        ("name: x\nlayers: " + "[" * 200 + "]" * 200 + "\n", ["nesting deeper than 64 levels"]),
+        ("name: x\nlayers:\n  - {material: unobtainium, thickness_nm: 10}\n",
+         ["layers[0]: material = 'unobtainium' is unknown", "SiO2"]),
+        ("name: x\nlayers:\n  - {material: SiO2, thickness_nm: -1}\n",
+         ["layers[0]: thickness_nm = -1; allowed [0, inf) nm"]),
+        ("name: x\nlayers:\n  - {material: [SiO2], thickness_nm: 1}\n", ["layers[0].material = ['SiO2']"]),
+        ("name: x\nlayers:\n" + "  - {material: SiO2, thickness_nm: 1}\n" * 1001, ["1001 layers; allowed at most 1000"]),
+        ("name: x\ncolour: red\nlayers: []\n", ["unknown keys ['colour']"]),
+        ("- 1\n", ["a design must be a mapping"]),
+    ],
+)
+@pytest.mark.parametrize("field", ["sail.mirror", "ground_mirror.mirror"])
+def test_mirror_design_file_errors_are_one_line_with_field_and_file(tmp_path, capsys, field, text, needles):
+    path = write(tmp_path, text, "design.yaml")
+    t0 = time.perf_counter()
+    rc, err, _ = mdep_rc(capsys, "simulate", "--set", f"{field}={path}")
+    assert time.perf_counter() - t0 < CASE_SECONDS
+    assert rc == 2
+    assert_one_line_error(err, f"{field}: {path}", *needles)
+
+
+def test_design_loader_reads_through_the_bounded_loader(tmp_path):
+    from mdep_env.optics.stacks import DesignError, load_design
+    from mdep_env.yaml_input import YAMLInputError
+
+    with pytest.raises(YAMLInputError, match=r"design\.yaml:2:1: duplicated key 'name'"):
+        load_design(write(tmp_path, "name: x\nname: y\nlayers: []\n", "design.yaml"))
+    with pytest.raises(DesignError, match=r"does not exist"):
+        load_design(str(tmp_path / "nothing.yaml"))
+    assert load_design("M_S1").name == "M_S1"
+
+
+@pytest.mark.parametrize(
+    ("text", "needles"),
+    [
+        ("scenario: seed\nscenario: seed\ngrid: {}\n", ["grid.yaml:2:1:", "duplicated key 'scenario'"]),
+        ("scenario: seed\ngrid: {launch.q0_m: [1e8, 2e8\n", ["grid.yaml:"]),
+        ("scenario: s2.yaml\ngrid: {launch.q0_m: [1.0e8]}\n", ["s2.yaml:3:3:", "duplicated key 'mass_kg'"]),
+    ],
+)
+def test_sweep_grid_and_its_scenario_file_are_read_bounded(tmp_path, capsys, text, needles):
+    write(tmp_path, "sail:\n  mass_kg: 0.1\n  mass_kg: 0.2\n", "s2.yaml")
+    rc, err, _ = mdep_rc(capsys, "sweep", write(tmp_path, text, "grid.yaml"), "--serial")
+    assert rc == 2
+    assert_one_line_error(err, *needles)
 
 
 def test_unknown_section_lists_every_section(tmp_path, capsys):

@@ -44,6 +44,16 @@ from mdep_env.optics.materials import get_material, indices, material_names
 from mdep_env.optics.multilayer import Spectrum, spectrum
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.mirrors import TabulatedMirror
+from mdep_env.scenario import short_repr
+from mdep_env.yaml_input import load_yaml_file
+
+
+class DesignError(ValueError):
+    """A mirror design (a file or a dict) is invalid; the one-line message names the source and the field.
+
+    Reading a design file is bounded like every YAML input (:func:`mdep_env.yaml_input.load_yaml_file`:
+    size, aliases, nesting, duplicated keys), whose errors are :class:`~mdep_env.yaml_input.YAMLInputError`.
+    """
 
 __all__ = [
     "LAMBDA_L_NM",
@@ -72,6 +82,8 @@ DESIGN_NAMES: tuple[str, ...] = ("M_S1", "M_S2", "M_S3", "M_DE", "M_DE42")
 """Designs shipped under ``configs/mirrors/``."""
 
 _DEFAULT_POINTS = 4096
+MAX_LAYERS = 1000
+"""Most layers in a design (the shipped ones have at most a few dozen; the spectrum costs O(layers))."""
 
 
 def omega_to_wavelength_nm(omega_rad_s: np.ndarray | float) -> np.ndarray:
@@ -104,14 +116,14 @@ class Layer:
 
     def __post_init__(self) -> None:
         if self.material not in material_names():
-            raise ValueError(f"material = {self.material!r} is unknown; allowed {material_names()}")
+            raise ValueError(f"material = {short_repr(self.material)} is unknown; allowed {material_names()}")
         t = float(self.thickness_nm)
         if not (math.isfinite(t) and t >= 0.0):
-            raise ValueError(f"thickness_nm = {self.thickness_nm!r}; allowed [0, inf) nm")
+            raise ValueError(f"thickness_nm = {short_repr(self.thickness_nm)}; allowed [0, inf) nm")
         object.__setattr__(self, "thickness_nm", t)
         k = float(self.extra_k)
         if not (math.isfinite(k) and k >= 0.0):
-            raise ValueError(f"extra_k = {self.extra_k!r}; allowed [0, inf)")
+            raise ValueError(f"extra_k = {short_repr(self.extra_k)}; allowed [0, inf)")
         object.__setattr__(self, "extra_k", k)
 
     def to_dict(self) -> dict[str, Any]:
@@ -249,31 +261,40 @@ class StackDesign:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> StackDesign:
-        """Build a design from the YAML schema; ValueError names the bad field."""
+        """Build a design from the YAML schema; :class:`DesignError` names the source and the bad field."""
         if not isinstance(data, Mapping):
-            raise ValueError(f"{source}: a design must be a mapping with keys name, layers")
+            raise DesignError(f"{source}: a design must be a mapping with keys name, layers")
         allowed = {"name", "description", "layers", "metadata", "surface_density_g_m2"}
-        unknown = set(data) - allowed
+        unknown = sorted(str(k) for k in set(data) - allowed)
         if unknown:
-            raise ValueError(f"{source}: unknown keys {sorted(unknown)}; allowed {sorted(allowed)}")
+            raise DesignError(f"{source}: unknown keys {short_repr(unknown)}; allowed {sorted(allowed)}")
         if "name" not in data or "layers" not in data:
-            raise ValueError(f"{source}: keys 'name' and 'layers' are required")
+            raise DesignError(f"{source}: keys 'name' and 'layers' are required")
+        if not isinstance(data["name"], str) or not isinstance(data.get("description", ""), str):
+            raise DesignError(f"{source}: 'name' and 'description' must be strings")
         raw_layers = data["layers"]
         if not isinstance(raw_layers, Sequence) or isinstance(raw_layers, str) or not raw_layers:
-            raise ValueError(f"{source}: 'layers' must be a non-empty list of {{material, thickness_nm}}")
+            raise DesignError(f"{source}: 'layers' must be a non-empty list of {{material, thickness_nm}}")
+        if len(raw_layers) > MAX_LAYERS:
+            raise DesignError(f"{source}: {len(raw_layers)} layers; allowed at most {MAX_LAYERS}")
+        if not isinstance(data.get("metadata") or {}, Mapping):
+            raise DesignError(f"{source}: 'metadata' must be a mapping")
         layers = []
         for i, raw in enumerate(raw_layers):
             if not isinstance(raw, Mapping) or "material" not in raw or "thickness_nm" not in raw:
-                raise ValueError(
+                raise DesignError(
                     f"{source}: layers[{i}] must be a mapping with 'material' and 'thickness_nm'"
                 )
-            extra = set(raw) - {"material", "thickness_nm", "extra_k"}
+            extra = sorted(str(k) for k in set(raw) - {"material", "thickness_nm", "extra_k"})
             if extra:
-                raise ValueError(f"{source}: layers[{i}] has unknown keys {sorted(extra)}")
+                raise DesignError(f"{source}: layers[{i}] has unknown keys {short_repr(extra)}")
+            if not isinstance(raw["material"], str):
+                raise DesignError(f"{source}: layers[{i}].material = {short_repr(raw['material'])} must be a name; "
+                                  f"allowed {material_names()}")
             try:
-                layers.append(Layer(str(raw["material"]), raw["thickness_nm"], raw.get("extra_k", 0.0)))
+                layers.append(Layer(raw["material"], raw["thickness_nm"], raw.get("extra_k", 0.0)))
             except (TypeError, ValueError) as exc:
-                raise ValueError(f"{source}: layers[{i}]: {exc}") from None
+                raise DesignError(f"{source}: layers[{i}]: {' '.join(str(exc).split())}") from None
         return cls(
             str(data["name"]),
             tuple(layers),
@@ -349,27 +370,25 @@ def design_path(name: str | os.PathLike[str]) -> Path:
 
     Raises
     ------
-    ValueError
+    DesignError
         If no such design file exists.
     """
     text = os.fspath(name)
     p = Path(text)
     if p.suffix in (".yaml", ".yml") or os.sep in text:
         if not p.is_file():
-            raise ValueError(f"design file {text!r} does not exist")
+            raise DesignError(f"design file {short_repr(text)} does not exist")
         return p
     candidate = mirror_dir() / f"{text}.yaml"
     if not candidate.is_file():
         known = sorted(q.stem for q in mirror_dir().glob("*.yaml"))
-        raise ValueError(f"design name = {text!r} is unknown; allowed {known} or a path to a .yaml file")
+        raise DesignError(f"design name = {short_repr(text)} is unknown; allowed {known} or a path to a .yaml file")
     return candidate
 
 
 @functools.lru_cache(maxsize=64)
 def _load_cached(path: str, mtime_ns: int) -> StackDesign:
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    return StackDesign.from_dict(data, source=path)
+    return StackDesign.from_dict(load_yaml_file(path), source=path)
 
 
 def load_design(name: str | os.PathLike[str]) -> StackDesign:
