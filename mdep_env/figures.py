@@ -29,7 +29,6 @@ gives the numbers of the 5 % reflectance claim (no figure). The sweeps use
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -1042,11 +1041,13 @@ def _fmt(obj, indent: int = 2) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``mdep figures --out DIR [--only N] [--quiet]``: write the PNGs and print the numbers behind them."""
-    p = argparse.ArgumentParser(
+    from mdep_env.cli_errors import ArgumentParser, bounded_int
+
+    p = ArgumentParser(
         prog="mdep figures", description="Regenerate the seed paper's figures 1-6 as PNGs."
     )
     p.add_argument("--out", default="figures", help="output folder (default %(default)s)")
-    p.add_argument("--only", type=int, choices=sorted(FIGURES), help="draw only figure N")
+    p.add_argument("--only", type=bounded_int(min(FIGURES), max(FIGURES)), help="draw only figure N")
     p.add_argument("--quiet", action="store_true", help="do not print the numbers behind the figures")
     a = p.parse_args(list(argv) if argv is not None else None)
     from tqdm import tqdm
@@ -1074,4 +1075,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "mdep figures"))

@@ -356,6 +356,51 @@ def test_command_argument_errors(capsys, argv, needles):
     assert_one_line_error(err, *needles)
 
 
+_OPTICS_ARGUMENT_CASES = [
+    (["design-mirror", "--maxiter", "0"], ["--maxiter", "0 is out of range; allowed [1, 100000]"]),
+    (["design-mirror", "--popsize", "1e9"], ["--popsize", "'1e9' is not an integer; allowed [2, 200]"]),
+    (["design-mirror", "--layers-per-stack", "7"], ["--layers-per-stack", "7 is odd"]),
+    (["design-mirror", "--seed", "-1"], ["--seed", "allowed [0, 4294967295]"]),
+    (["reflectance", "--points", "1"], ["--points", "1 is out of range; allowed [2, 1000000]"]),
+    (["reflectance", "--points", "10000000000"], ["--points", "allowed [2, 1000000]"]),
+    (["reflectance", "--wmin", "nan"], ["--wmin", "allowed (0, 100]"]),
+    (["reflectance", "--wmin", "0.9", "--wmax", "0.5"], ["--wmin 0.9 and --wmax 0.5", "allowed --wmin < --wmax"]),
+    (["reflectance", "--designs", "M_S9"], ["--designs", "design name = 'M_S9' is unknown", "M_S1"]),
+    (["figures", "--only", "7"], ["--only", "7 is out of range; allowed [1, 6]"]),
+    (["figures", "--only", "one"], ["--only", "'one' is not an integer"]),
+    (["sweep", "configs/grids/tiny.yaml", "--num-cpus", "0"], ["--num-cpus", "0 is out of range; allowed [1, 4096]"]),
+]
+
+
+_COMMAND_MODULES = {"design-mirror": "mdep_env.optics.design", "reflectance": "mdep_env.optics.plots",
+                    "figures": "mdep_env.figures", "sweep": "mdep_env.sweep"}
+
+
+def test_optics_figures_and_sweep_argument_errors_in_a_subprocess():
+    # each command's module is imported before its clock starts (scipy's import alone can take 10 s on busy cores)
+    results = run_limited([(_COMMAND_MODULES[argv[0]], argv[1:]) for argv, _ in _OPTICS_ARGUMENT_CASES])
+    for (argv, needles), (rc, err, took) in zip(_OPTICS_ARGUMENT_CASES, results, strict=True):
+        assert rc == 2, (argv, err)
+        assert_one_line_error(err, *needles)
+        assert took < CASE_SECONDS
+
+
+@pytest.mark.parametrize(
+    ("module", "args", "needle"),
+    [
+        ("mdep_env.optics.plots", ["--points", "1"], "mdep reflectance: error: argument --points"),
+        ("mdep_env.optics.design", ["--layers-per-stack", "3"], "mdep design-mirror: error: argument --layers-per-stack"),
+        ("mdep_env.figures", ["--only", "0"], "mdep figures: error: argument --only"),
+        ("mdep_env.sweep", ["nothing.yaml"], "mdep sweep: "),
+    ],
+)
+def test_python_m_entry_points_give_one_line_and_exit_2(module, args, needle):
+    p = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, PYTHONPATH=str(REPO)), cwd=REPO)
+    assert p.returncode == 2, p.stderr
+    assert_one_line_error(p.stderr, needle)
+
+
 def test_simulate_thermal_says_the_sail_is_destroyed(capsys):
     rc, err, out = mdep_rc(capsys, "simulate", "seed", "--thermal", "--json", "--set", "launch.t_final_s=2")
     assert rc == 0

@@ -33,7 +33,6 @@ reproduces the shipped design.
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -46,6 +45,11 @@ from mdep_env.optics.multilayer import rt_vacuum_batch
 from mdep_env.optics.stacks import LAMBDA_L_NM, Layer, StackDesign, wavelength_nm_to_omega
 
 __all__ = ["GroundMirrorProblem", "DesignResult", "figures_of_merit", "optimise_ground_mirror", "main"]
+
+# command-line bounds: 800 generations of popsize 10 take ~3 min, so these allow ~a day at most
+MAX_GENERATIONS = 100_000
+MAX_POPSIZE = 200
+MAX_LAYERS_PER_STACK = 100
 
 
 @dataclass(frozen=True)
@@ -359,22 +363,32 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Prints the figures of merit and writes the design as YAML.
     """
-    parser = argparse.ArgumentParser(
+    from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int
+
+    parser = ArgumentParser(
         prog="mdep design-mirror",
         description="Design the ground mirror M_DE (TiO2/SiO2, 3 aperiodic stacks) by differential "
         "evolution.",
     )
-    parser.add_argument("--seed", type=int, default=0, help="optimiser seed (default %(default)s)")
-    parser.add_argument("--maxiter", type=int, default=800, help="generations (default %(default)s, ~3 min)")
-    parser.add_argument("--popsize", type=int, default=10, help="population multiplier (default %(default)s)")
+    parser.add_argument("--seed", type=bounded_int(0, 2**32 - 1), default=0, help="optimiser seed (default %(default)s)")
+    parser.add_argument("--maxiter", type=bounded_int(1, MAX_GENERATIONS), default=800,
+                        help="generations (default %(default)s, ~3 min)")
+    parser.add_argument("--popsize", type=bounded_int(2, MAX_POPSIZE), default=10,
+                        help="population multiplier (default %(default)s)")
     parser.add_argument(
-        "--layers-per-stack", type=int, default=10, help="layers per stack (default %(default)s)"
+        "--layers-per-stack", type=bounded_int(2, MAX_LAYERS_PER_STACK), default=10,
+        help="layers per stack, even (default %(default)s)",
     )
     parser.add_argument("--no-polish", action="store_true", help="skip the L-BFGS-B polish")
     parser.add_argument("--out", default="out/M_DE.yaml", help="output YAML (default %(default)s)")
     parser.add_argument("--name", default="M_DE", help="design name (default %(default)s)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
+    if args.layers_per_stack % 2:
+        raise UsageError(f"argument --layers-per-stack: {args.layers_per_stack} is odd; allowed an even integer "
+                         f"in [2, {MAX_LAYERS_PER_STACK}] (the stacks alternate TiO2 and SiO2)")
+    if not args.name or len(args.name) > 200:
+        raise UsageError("argument --name: allowed a non-empty name of at most 200 characters")
     problem = GroundMirrorProblem(layers_per_stack=args.layers_per_stack)
     result = optimise_ground_mirror(
         seed=args.seed,
@@ -404,4 +418,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "mdep design-mirror"))

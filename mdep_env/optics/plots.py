@@ -8,7 +8,6 @@ M_S2, M_S3 and M_DE from 0.3 to 1.1 omega_L, the band omega_L/2..omega_L
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -19,6 +18,10 @@ from mdep_env.optics.stacks import OMEGA_L_RAD_S, load_design
 __all__ = ["plot_reflectance", "main"]
 
 _DEFAULT_DESIGNS = ("M_S1", "M_S2", "M_S3", "M_DE")
+# command-line bounds: a transfer-matrix spectrum costs O(points x layers) per design
+MAX_POINTS = 1_000_000
+MAX_OMEGA_RATIO = 100.0
+MAX_DESIGNS = 20
 
 
 def plot_reflectance(
@@ -83,19 +86,36 @@ def plot_reflectance(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: ``plot-mirrors --out FILE.png [--designs M_S1 M_S2 ...] [--points N]``."""
-    parser = argparse.ArgumentParser(
-        prog="mdep plot-mirrors", description="Reflectance of the mirror designs against omega / omega_L."
+    from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_float, bounded_int
+    from mdep_env.optics.stacks import DesignError
+
+    parser = ArgumentParser(
+        prog="mdep reflectance", description="Reflectance of the mirror designs against omega / omega_L."
     )
     parser.add_argument("--out", default="out/reflectance.png", help="output PNG (default %(default)s)")
     parser.add_argument("--designs", nargs="+", default=list(_DEFAULT_DESIGNS), help="names or YAML paths")
-    parser.add_argument("--points", type=int, default=2000, help="frequency samples (default %(default)s)")
-    parser.add_argument("--wmin", type=float, default=0.3, help="lowest omega / omega_L (default 0.3)")
-    parser.add_argument("--wmax", type=float, default=1.1, help="highest omega / omega_L (default 1.1)")
+    parser.add_argument("--points", type=bounded_int(2, MAX_POINTS), default=2000,
+                        help="frequency samples (default %(default)s)")
+    parser.add_argument("--wmin", type=bounded_float(0.0, MAX_OMEGA_RATIO, lo_open=True), default=0.3,
+                        help="lowest omega / omega_L (default 0.3)")
+    parser.add_argument("--wmax", type=bounded_float(0.0, MAX_OMEGA_RATIO, lo_open=True), default=1.1,
+                        help="highest omega / omega_L (default 1.1)")
     args = parser.parse_args(argv)
+    if not args.wmin < args.wmax:
+        raise UsageError(f"arguments --wmin {args.wmin:g} and --wmax {args.wmax:g}: allowed --wmin < --wmax")
+    if len(args.designs) > MAX_DESIGNS:
+        raise UsageError(f"argument --designs: {len(args.designs)} designs; allowed at most {MAX_DESIGNS}")
+    for name in args.designs:
+        try:
+            load_design(name)
+        except DesignError as exc:
+            raise UsageError(f"argument --designs: {exc}") from None
     out = plot_reflectance(args.out, args.designs, args.wmin, args.wmax, args.points)
     print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "mdep reflectance"))
