@@ -21,8 +21,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         thermal = thermal_for_scenario(scenario)
     sim = Simulator(scenario, record="nodes", thermal=thermal.table if thermal else None,
                     sail=thermal.mirror if thermal else None)
+    report = None
+    if not args.quiet and (args.progress or sim.work_estimate.seconds > PROGRESS_AFTER_S):
+        report = _progress_line
     t0 = time.perf_counter()
-    result = sim.run()
+    result = sim.run(progress=report, progress_every_s=args.progress_every)
     wall = time.perf_counter() - t0
     summary = result.summary()
     summary["wall_time_s"] = wall
@@ -58,6 +61,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+PROGRESS_AFTER_S = 3.0
+"""``mdep simulate`` reports progress when the budget estimate predicts a run longer than this, s."""
+
+
+def _progress_line(p) -> None:
+    """One progress line on stderr (stdout stays the result's: ``--json`` remains one JSON object)."""
+    print(f"mdep simulate: t = {p.t_s:.6g} s of {p.t_final_s:g} s ({100 * p.fraction:.1f} %), "
+          f"{p.components_alive} live components, {p.steps} steps, {p.elapsed_s:.1f} s elapsed",
+          file=sys.stderr, flush=True)
+
+
 def _thermal_verdict(result, limit_K: float, failure_K: float) -> dict[str, object]:
     """Whether the sail passed its stability limit and its failure temperature (and when it first failed)."""
     import numpy as np
@@ -85,7 +99,7 @@ DELEGATES = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from mdep_env.cli_errors import ArgumentParser
+    from mdep_env.cli_errors import ArgumentParser, bounded_float
 
     p = ArgumentParser(prog="mdep", description="mdep-env: relativistic lightsails with photon recycling")
     sub = p.add_subparsers(dest="command", required=True)
@@ -95,6 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a scenario field, e.g. --set laser.power_W=1e10 (repeatable)")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--thermal", action="store_true", help="attach the scenario's thermal model")
+    s.add_argument("--progress", action="store_true",
+                   help=f"progress lines on stderr (default: when the run is estimated past {PROGRESS_AFTER_S:g} s)")
+    s.add_argument("--quiet", action="store_true", help="no progress lines")
+    s.add_argument("--progress-every", type=bounded_float(0.05, 3600.0), default=2.0, metavar="S",
+                   help="wall time between progress lines, s (default %(default)s)")
     s.set_defaults(func=_cmd_simulate)
     for name, (_, help_) in DELEGATES.items():
         # listed for `mdep --help`; main() hands these commands to their module before parsing

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -45,6 +45,7 @@ from mdep_env.physics.budget import check_budget, max_reflectance
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
+from mdep_env.physics.progress import Progress, ProgressWatcher
 from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
@@ -414,13 +415,43 @@ class Simulator:
             self.set_controls(ground_time_s=g, **dict(c))
 
     # ---------------------------------------------------------------- stepping
-    def advance_to(self, t_s: float) -> SailState:
-        """Integrate until the sail's lab time reaches ``t_s`` (s); returns the state there."""
+    def advance_to(self, t_s: float, progress: Callable[[Progress], None] | None = None,
+                   progress_every_s: float = 2.0) -> SailState:
+        """Integrate until the sail's lab time reaches ``t_s`` (s); returns the state there.
+
+        Parameters
+        ----------
+        t_s : the sail time to reach, s.
+        progress : called with a :class:`~mdep_env.physics.progress.Progress` every
+            ``progress_every_s`` seconds of wall time while the integration runs (from a watcher
+            thread: the kernel's steps are the same with or without it; see
+            :mod:`mdep_env.physics.progress`). None: no reports, no thread.
+        progress_every_s : wall time between reports, s.
+        """
         t_s = float(t_s)
         if not math.isfinite(t_s):
             raise ValueError(f"t_s = {t_s!r} must be finite")
         level = RECORD_LEVELS[self.record]
         t0 = time.perf_counter()
+        watcher = None
+        if progress is not None:
+            watcher = ProgressWatcher(lambda: self._progress(t_s, t0), progress, progress_every_s)
+        try:
+            self._advance_loop(t_s, level)
+        finally:
+            if watcher is not None:
+                watcher.stop()
+        self._wall += time.perf_counter() - t0
+        return self.state
+
+    def _progress(self, t_final_s: float, t0: float) -> Progress:
+        """A snapshot of the node counters (read while the kernel writes them: a report, not a record)."""
+        st = self._st
+        return Progress(t_s=float(st[K.S_V] + self._y[K.IQ] / C_M_S), t_final_s=t_final_s,
+                        components_alive=int(st[K.S_NALIVE]), steps=int(st[K.S_NSTEP]),
+                        elapsed_s=time.perf_counter() - t0)
+
+    def _advance_loop(self, t_s: float, level: int) -> None:
         while True:
             status = self._kernel_advance(t_s, level)
             if status == K.ST_DONE:
@@ -441,8 +472,6 @@ class Simulator:
                     f"integration failed at ground time {self._st[K.S_V]:.9g} s "
                     f"(beta = {self._y[K.IB]:.6g}); the step size underflowed"
                 )
-        self._wall += time.perf_counter() - t0
-        return self.state
 
     def _kernel_advance(self, t_s: float, level: int) -> int:
         return K.advance(
@@ -458,12 +487,16 @@ class Simulator:
             raise ValueError(f"dt_s = {dt_s!r} is out of range; allowed (0, inf) s")
         return self.advance_to(self.state.t_s + dt_s)
 
-    def run(self, schedule: Iterable[tuple[float, Mapping[str, float]]] | None = None) -> SimulationResult:
-        """Run the whole launch to ``t_final_s`` from a reset, with an optional control schedule."""
+    def run(self, schedule: Iterable[tuple[float, Mapping[str, float]]] | None = None,
+            progress: Callable[[Progress], None] | None = None, progress_every_s: float = 2.0) -> SimulationResult:
+        """Run the whole launch to ``t_final_s`` from a reset, with an optional control schedule.
+
+        ``progress`` and ``progress_every_s``: reports while it runs, as in :meth:`advance_to`.
+        """
         self.reset()
         if schedule is not None:
             self.set_schedule(schedule)
-        self.advance_to(self.scenario.launch.t_final_s)
+        self.advance_to(self.scenario.launch.t_final_s, progress, progress_every_s)
         return self.result()
 
     def _compact_or_grow_pieces(self) -> None:
