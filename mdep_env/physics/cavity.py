@@ -206,6 +206,17 @@ class SimulationResult:
         }
 
 
+def kinetic_energy_J(mass_kg: float, beta: float) -> float:
+    """``(gamma - 1) M c^2``, J, to full precision at every beta in [0, 1).
+
+    ``gamma - 1 = beta^2 / (s (1 + s))`` with ``s = sqrt(1 - beta^2)`` has no cancellation; the
+    form ``1/s - 1`` loses ~eps M c^2 (200 J for a 10 kg sail, a 1e-7 saw-tooth in the ledger of a
+    1e9 J launch: docs/solver.md).
+    """
+    s_b = math.sqrt(1.0 - beta * beta)
+    return beta * beta / (s_b * (1.0 + s_b)) * mass_kg * C_M_S**2
+
+
 def sail_mirror(s: Scenario) -> Mirror:
     """The sail's frequency response (sail frame) for a scenario."""
     m = s.sail.mirror
@@ -585,9 +596,7 @@ class Simulator:
                                               self._gk[2], self._par, self._pc_g, self._pc_n, self._pc_X,
                                               self._pc_Y, self._pc_W, self._pc_cum, self._pc_E, npc)
         beta = y[K.IB]
-        kin = (1.0 / math.sqrt(1.0 - beta * beta) - 1.0) * self._par[K.P_M] * C_M_S**2
-        if beta < 1e-6:  # (gamma - 1) loses digits at small beta
-            kin = self._par[K.P_M] * C_M_S**2 * (0.5 * beta**2 + 0.375 * beta**4)
+        kin = kinetic_energy_J(self._par[K.P_M], beta)
         em_t = self.emitted_J(t)
         em_v = self.emitted_J(v)
         up = em_t - em_v + dep_w

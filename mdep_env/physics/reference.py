@@ -850,9 +850,12 @@ def reference_launch(
     left_ground = spilled_ground + integral(ILTHRU, tau_star)
     in_flight = in_flight_laser + in_flight_up + in_flight_down
 
-    gamma_T = 1.0 / math.sqrt(1.0 - y_T[IB] ** 2)
-    kinetic = (gamma_T - 1.0) * s.M * C**2
-    kinetic0 = (1.0 / math.sqrt(1.0 - s.beta0**2) - 1.0) * s.M * C**2
+    def gamma_minus_1(beta: float) -> float:  # beta^2 / (s (1 + s)): 1/s - 1 cancels to ~eps M c^2
+        s_b = math.sqrt(1.0 - beta * beta)
+        return beta * beta / (s_b * (1.0 + s_b))
+
+    kinetic = gamma_minus_1(y_T[IB]) * s.M * C**2
+    kinetic0 = gamma_minus_1(s.beta0) * s.M * C**2
     booked = (kinetic - kinetic0 + y_T[IABS] + y_T[ITRANS] + y_T[ISPILL] + left_ground + y_T[IDROP]
               + in_flight)
 
