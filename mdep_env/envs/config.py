@@ -342,7 +342,7 @@ def check_randomization_budget(
         if r_sail is None:
             r_sail = s.sail.reflectance if s.sail.mirror in ("constant", "band") else 1.0
         r_sail = min(1.0, r_sail * _draw_bounds(rand["reflectance"], 1.0)[1])
-    if not axes and r_sail is None:
+    if not axes and "reflectance" not in rand:
         return  # nothing drawn changes the cost: the nominal scenario's own check decides
 
     def corner_scenario(values: tuple[float, ...]) -> Scenario:
@@ -355,9 +355,9 @@ def check_randomization_budget(
     worst = None  # (excess ratio, values, estimate)
     for values in itertools.product(*(b for _, _, b in axes)):
         e = estimate_work(corner_scenario(values), record, r_sail)
-        ratio = max(e.work / s.solver.max_work, e.memory_MB / s.solver.max_memory_MB)
-        if not ratio <= 1.0:  # NaN is refused too
-            ratio = math.inf if ratio != ratio else ratio
+        if not (e.work <= s.solver.max_work and e.memory_MB <= s.solver.max_memory_MB):  # NaN is refused too
+            ratio = max(e.work / s.solver.max_work, e.memory_MB / s.solver.max_memory_MB)
+            ratio = ratio if ratio == ratio else math.inf
             if worst is None or ratio > worst[0]:
                 worst = (ratio, values, e)
     if worst is None:
