@@ -107,7 +107,16 @@ def limited(tmp_path_factory):
     with open(big, "w") as fh:
         fh.write("sail:\n  mass_kg: 0.01\n")
         fh.write(("# " + "x" * 98 + "\n") * 30_000)  # 3 MB
+    design_bomb = tmp / "design_bomb.yaml"
+    design_bomb.write_text(f"name: x\nlayers: {bomb_yaml()}\n")
+    big_design = tmp / "big_design.yaml"
+    big_design.write_text("name: x\n" + ("# " + "x" * 98 + "\n") * 30_000)
+    grid_bomb = tmp / "grid_bomb.yaml"
+    grid_bomb.write_text(f"scenario: seed\ngrid:\n  launch.q0_m: {bomb_yaml()}\n")
     cases = {
+        "design_bomb": ("mdep_env.cli", ["simulate", "--set", f"sail.mirror={design_bomb}"]),
+        "big_design": ("mdep_env.cli", ["simulate", "--set", f"ground_mirror.mirror={big_design}"]),
+        "grid_bomb": ("mdep_env.cli", ["sweep", str(grid_bomb), "--serial"]),
         "bomb_file": ("mdep_env.cli", ["simulate", str(bomb)]),
         "bomb_set": ("mdep_env.cli", ["simulate", "--set", f"sail.mirror={bomb_yaml()}"]),
         "big_file": ("mdep_env.cli", ["simulate", str(big)]),
@@ -120,6 +129,9 @@ def limited(tmp_path_factory):
 @pytest.mark.parametrize(
     ("case", "needles"),
     [
+        ("design_bomb", ["sail.mirror: ", "design_bomb.yaml:2:", "expands to more than 100000 values"]),
+        ("big_design", ["ground_mirror.mirror: ", "big_design.yaml: larger than 1000000 bytes"]),
+        ("grid_bomb", ["grid_bomb.yaml:3:", "expands to more than 100000 values"]),
         ("bomb_file", ["bomb.yaml:2:", "expands to more than 100000 values"]),
         ("bomb_set", ["--set sail.mirror:1:", "expands to more than"]),
         ("big_file", ["big.yaml", "larger than 1000000 bytes"]),
@@ -191,6 +203,59 @@ def test_yaml_errors_are_one_line_with_file_and_line(tmp_path, capsys, text, nee
     assert time.perf_counter() - t0 < CASE_SECONDS
     assert rc == 2
     assert_one_line_error(err, path, *needles)
+
+
+@pytest.mark.parametrize(
+    ("text", "needles"),
+    [
+        ("name: x\nlayers: [1, 2\n", [":3:1:", "expected"]),
+        ("name: x\nname: y\nlayers: []\n", [":2:1:", "duplicated key 'name'"]),
+        ("name: x\nlayers: !!python/object/apply:os.system ['echo pwned']\n", [":2:9:", "no !!python"]),
+        ("name: x\nlayers: " + "[" * 200 + "]" * 200 + "\n", ["nesting deeper than 64 levels"]),
+        ("name: x\nlayers:\n  - {material: unobtainium, thickness_nm: 10}\n",
+         ["layers[0]: material = 'unobtainium' is unknown", "SiO2"]),
+        ("name: x\nlayers:\n  - {material: SiO2, thickness_nm: -1}\n",
+         ["layers[0]: thickness_nm = -1; allowed [0, inf) nm"]),
+        ("name: x\nlayers:\n  - {material: [SiO2], thickness_nm: 1}\n", ["layers[0].material = ['SiO2']"]),
+        ("name: x\nlayers:\n" + "  - {material: SiO2, thickness_nm: 1}\n" * 1001, ["1001 layers; allowed at most 1000"]),
+        ("name: x\ncolour: red\nlayers: []\n", ["unknown keys ['colour']"]),
+        ("- 1\n", ["a design must be a mapping"]),
+    ],
+)
+@pytest.mark.parametrize("field", ["sail.mirror", "ground_mirror.mirror"])
+def test_mirror_design_file_errors_are_one_line_with_field_and_file(tmp_path, capsys, field, text, needles):
+    path = write(tmp_path, text, "design.yaml")
+    t0 = time.perf_counter()
+    rc, err, _ = mdep_rc(capsys, "simulate", "--set", f"{field}={path}")
+    assert time.perf_counter() - t0 < CASE_SECONDS
+    assert rc == 2
+    assert_one_line_error(err, f"{field}: {path}", *needles)
+
+
+def test_design_loader_reads_through_the_bounded_loader(tmp_path):
+    from mdep_env.optics.stacks import DesignError, load_design
+    from mdep_env.yaml_input import YAMLInputError
+
+    with pytest.raises(YAMLInputError, match=r"design\.yaml:2:1: duplicated key 'name'"):
+        load_design(write(tmp_path, "name: x\nname: y\nlayers: []\n", "design.yaml"))
+    with pytest.raises(DesignError, match=r"does not exist"):
+        load_design(str(tmp_path / "nothing.yaml"))
+    assert load_design("M_S1").name == "M_S1"
+
+
+@pytest.mark.parametrize(
+    ("text", "needles"),
+    [
+        ("scenario: seed\nscenario: seed\ngrid: {}\n", ["grid.yaml:2:1:", "duplicated key 'scenario'"]),
+        ("scenario: seed\ngrid: {launch.q0_m: [1e8, 2e8\n", ["grid.yaml:"]),
+        ("scenario: s2.yaml\ngrid: {launch.q0_m: [1.0e8]}\n", ["s2.yaml:3:3:", "duplicated key 'mass_kg'"]),
+    ],
+)
+def test_sweep_grid_and_its_scenario_file_are_read_bounded(tmp_path, capsys, text, needles):
+    write(tmp_path, "sail:\n  mass_kg: 0.1\n  mass_kg: 0.2\n", "s2.yaml")
+    rc, err, _ = mdep_rc(capsys, "sweep", write(tmp_path, text, "grid.yaml"), "--serial")
+    assert rc == 2
+    assert_one_line_error(err, *needles)
 
 
 def test_unknown_section_lists_every_section(tmp_path, capsys):
@@ -289,6 +354,51 @@ def test_command_argument_errors(capsys, argv, needles):
     rc, err, _ = mdep_rc(capsys, *argv)
     assert rc == 2
     assert_one_line_error(err, *needles)
+
+
+_OPTICS_ARGUMENT_CASES = [
+    (["design-mirror", "--maxiter", "0"], ["--maxiter", "0 is out of range; allowed [1, 100000]"]),
+    (["design-mirror", "--popsize", "1e9"], ["--popsize", "'1e9' is not an integer; allowed [2, 200]"]),
+    (["design-mirror", "--layers-per-stack", "7"], ["--layers-per-stack", "7 is odd"]),
+    (["design-mirror", "--seed", "-1"], ["--seed", "allowed [0, 4294967295]"]),
+    (["reflectance", "--points", "1"], ["--points", "1 is out of range; allowed [2, 1000000]"]),
+    (["reflectance", "--points", "10000000000"], ["--points", "allowed [2, 1000000]"]),
+    (["reflectance", "--wmin", "nan"], ["--wmin", "allowed (0, 100]"]),
+    (["reflectance", "--wmin", "0.9", "--wmax", "0.5"], ["--wmin 0.9 and --wmax 0.5", "allowed --wmin < --wmax"]),
+    (["reflectance", "--designs", "M_S9"], ["--designs", "design name = 'M_S9' is unknown", "M_S1"]),
+    (["figures", "--only", "7"], ["--only", "7 is out of range; allowed [1, 6]"]),
+    (["figures", "--only", "one"], ["--only", "'one' is not an integer"]),
+    (["sweep", "configs/grids/tiny.yaml", "--num-cpus", "0"], ["--num-cpus", "0 is out of range; allowed [1, 4096]"]),
+]
+
+
+_COMMAND_MODULES = {"design-mirror": "mdep_env.optics.design", "reflectance": "mdep_env.optics.plots",
+                    "figures": "mdep_env.figures", "sweep": "mdep_env.sweep"}
+
+
+def test_optics_figures_and_sweep_argument_errors_in_a_subprocess():
+    # each command's module is imported before its clock starts (scipy's import alone can take 10 s on busy cores)
+    results = run_limited([(_COMMAND_MODULES[argv[0]], argv[1:]) for argv, _ in _OPTICS_ARGUMENT_CASES])
+    for (argv, needles), (rc, err, took) in zip(_OPTICS_ARGUMENT_CASES, results, strict=True):
+        assert rc == 2, (argv, err)
+        assert_one_line_error(err, *needles)
+        assert took < CASE_SECONDS
+
+
+@pytest.mark.parametrize(
+    ("module", "args", "needle"),
+    [
+        ("mdep_env.optics.plots", ["--points", "1"], "mdep reflectance: error: argument --points"),
+        ("mdep_env.optics.design", ["--layers-per-stack", "3"], "mdep design-mirror: error: argument --layers-per-stack"),
+        ("mdep_env.figures", ["--only", "0"], "mdep figures: error: argument --only"),
+        ("mdep_env.sweep", ["nothing.yaml"], "mdep sweep: "),
+    ],
+)
+def test_python_m_entry_points_give_one_line_and_exit_2(module, args, needle):
+    p = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, PYTHONPATH=str(REPO)), cwd=REPO)
+    assert p.returncode == 2, p.stderr
+    assert_one_line_error(p.stderr, needle)
 
 
 def test_simulate_thermal_says_the_sail_is_destroyed(capsys):

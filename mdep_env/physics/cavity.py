@@ -35,16 +35,17 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from mdep_env.physics import kernel as K
-from mdep_env.physics.budget import check_budget
+from mdep_env.physics.budget import check_budget, max_reflectance
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
+from mdep_env.physics.progress import Progress, ProgressWatcher
 from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
@@ -205,6 +206,17 @@ class SimulationResult:
         }
 
 
+def kinetic_energy_J(mass_kg: float, beta: float) -> float:
+    """``(gamma - 1) M c^2``, J, to full precision at every beta in [0, 1).
+
+    ``gamma - 1 = beta^2 / (s (1 + s))`` with ``s = sqrt(1 - beta^2)`` has no cancellation; the
+    form ``1/s - 1`` loses ~eps M c^2 (200 J for a 10 kg sail, a 1e-7 saw-tooth in the ledger of a
+    1e9 J launch: docs/solver.md).
+    """
+    s_b = math.sqrt(1.0 - beta * beta)
+    return beta * beta / (s_b * (1.0 + s_b)) * mass_kg * C_M_S**2
+
+
 def sail_mirror(s: Scenario) -> Mirror:
     """The sail's frequency response (sail frame) for a scenario."""
     m = s.sail.mirror
@@ -275,7 +287,7 @@ class Simulator:
         self.record = record
         s = self.scenario
         #: the a-priori cost of the launch; past solver.max_work / max_memory_MB this raises ScenarioError
-        self.work_estimate = check_budget(s, record)
+        self.work_estimate = check_budget(s, record, max_reflectance(sail) if sail is not None else None)
         self._sail = sail if sail is not None else sail_mirror(s)
         g, b, design = ground if ground is not None else ground_mirror(s)
         self._ground, self._b, self._cut_design = g, b, design
@@ -414,13 +426,43 @@ class Simulator:
             self.set_controls(ground_time_s=g, **dict(c))
 
     # ---------------------------------------------------------------- stepping
-    def advance_to(self, t_s: float) -> SailState:
-        """Integrate until the sail's lab time reaches ``t_s`` (s); returns the state there."""
+    def advance_to(self, t_s: float, progress: Callable[[Progress], None] | None = None,
+                   progress_every_s: float = 2.0) -> SailState:
+        """Integrate until the sail's lab time reaches ``t_s`` (s); returns the state there.
+
+        Parameters
+        ----------
+        t_s : the sail time to reach, s.
+        progress : called with a :class:`~mdep_env.physics.progress.Progress` every
+            ``progress_every_s`` seconds of wall time while the integration runs (from a watcher
+            thread: the kernel's steps are the same with or without it; see
+            :mod:`mdep_env.physics.progress`). None: no reports, no thread.
+        progress_every_s : wall time between reports, s.
+        """
         t_s = float(t_s)
         if not math.isfinite(t_s):
             raise ValueError(f"t_s = {t_s!r} must be finite")
         level = RECORD_LEVELS[self.record]
         t0 = time.perf_counter()
+        watcher = None
+        if progress is not None:
+            watcher = ProgressWatcher(lambda: self._progress(t_s, t0), progress, progress_every_s)
+        try:
+            self._advance_loop(t_s, level)
+        finally:
+            if watcher is not None:
+                watcher.stop()
+        self._wall += time.perf_counter() - t0
+        return self.state
+
+    def _progress(self, t_final_s: float, t0: float) -> Progress:
+        """A snapshot of the node counters (read while the kernel writes them: a report, not a record)."""
+        st = self._st
+        return Progress(t_s=float(st[K.S_V] + self._y[K.IQ] / C_M_S), t_final_s=t_final_s,
+                        components_alive=int(st[K.S_NALIVE]), steps=int(st[K.S_NSTEP]),
+                        elapsed_s=time.perf_counter() - t0)
+
+    def _advance_loop(self, t_s: float, level: int) -> None:
         while True:
             status = self._kernel_advance(t_s, level)
             if status == K.ST_DONE:
@@ -441,8 +483,6 @@ class Simulator:
                     f"integration failed at ground time {self._st[K.S_V]:.9g} s "
                     f"(beta = {self._y[K.IB]:.6g}); the step size underflowed"
                 )
-        self._wall += time.perf_counter() - t0
-        return self.state
 
     def _kernel_advance(self, t_s: float, level: int) -> int:
         return K.advance(
@@ -458,12 +498,16 @@ class Simulator:
             raise ValueError(f"dt_s = {dt_s!r} is out of range; allowed (0, inf) s")
         return self.advance_to(self.state.t_s + dt_s)
 
-    def run(self, schedule: Iterable[tuple[float, Mapping[str, float]]] | None = None) -> SimulationResult:
-        """Run the whole launch to ``t_final_s`` from a reset, with an optional control schedule."""
+    def run(self, schedule: Iterable[tuple[float, Mapping[str, float]]] | None = None,
+            progress: Callable[[Progress], None] | None = None, progress_every_s: float = 2.0) -> SimulationResult:
+        """Run the whole launch to ``t_final_s`` from a reset, with an optional control schedule.
+
+        ``progress`` and ``progress_every_s``: reports while it runs, as in :meth:`advance_to`.
+        """
         self.reset()
         if schedule is not None:
             self.set_schedule(schedule)
-        self.advance_to(self.scenario.launch.t_final_s)
+        self.advance_to(self.scenario.launch.t_final_s, progress, progress_every_s)
         return self.result()
 
     def _compact_or_grow_pieces(self) -> None:
@@ -552,9 +596,7 @@ class Simulator:
                                               self._gk[2], self._par, self._pc_g, self._pc_n, self._pc_X,
                                               self._pc_Y, self._pc_W, self._pc_cum, self._pc_E, npc)
         beta = y[K.IB]
-        kin = (1.0 / math.sqrt(1.0 - beta * beta) - 1.0) * self._par[K.P_M] * C_M_S**2
-        if beta < 1e-6:  # (gamma - 1) loses digits at small beta
-            kin = self._par[K.P_M] * C_M_S**2 * (0.5 * beta**2 + 0.375 * beta**4)
+        kin = kinetic_energy_J(self._par[K.P_M], beta)
         em_t = self.emitted_J(t)
         em_v = self.emitted_J(v)
         up = em_t - em_v + dep_w
