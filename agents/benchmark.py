@@ -407,6 +407,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--runs", default="runs", help="folder of training runs (one subfolder per run)")
     ap.add_argument("--policies", nargs="+", default=None, help="only these baselines (default: all)")
+    ap.add_argument(
+        "--update", action="store_true", help="keep the other tasks of an existing DIR/results.json (replace these)"
+    )
     a = ap.parse_args(argv)
     tasks = list(TASKS) if a.tasks == ["all"] else a.tasks
     for t in tasks:
@@ -419,10 +422,13 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
+    if a.update and (out / "results.json").exists():
+        results = {k: v for k, v in json.loads((out / "results.json").read_text()).items() if k not in tasks}
     t0 = time.time()
     for t in tasks:
         seeds = list(range(a.seed_offset, a.seed_offset + a.episodes)) if TASKS[t].randomized else [a.seed_offset]
         results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies)
+        results = {k: results[k] for k in TASKS if k in results}  # tables in the tasks' order
         _learning_curves(_training_runs(Path(a.runs), t), t, out)
         _oracle_convergence(t, seeds, out)
     (out / "results.json").write_text(json.dumps(results, indent=1))
