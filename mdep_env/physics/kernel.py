@@ -111,6 +111,9 @@ REJ_EXP = 0.5
 SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % of it (smaller: the grid never coarsens)
 
 EPS_SIDE = 1e-11  # one-sided limits: a relative frequency offset beyond the dense-output error
+# stops closer than this (relative to the ground time) coincide: a step of a few ulps would store a
+# history piece whose sample times round onto each other (a division by zero when read)
+H_TINY = 1e-13
 
 # Dormand-Prince 5(4)
 A21 = 1 / 5
@@ -145,6 +148,32 @@ def lagrange4(x0, x1, x2, x3, x, w):
     w[1] = d0 * d2 * d3 / ((x1 - x0) * (x1 - x2) * (x1 - x3))
     w[2] = d0 * d1 * d3 / ((x2 - x0) * (x2 - x1) * (x2 - x3))
     w[3] = d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2))
+
+
+@numba.njit(cache=True)
+def lagrange4_slope(x0, x1, x2, x3, x, w):
+    """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3, written into ``w``."""
+    d0 = x - x0
+    d1 = x - x1
+    d2 = x - x2
+    d3 = x - x3
+    w[0] = (d2 * d3 + d1 * d3 + d1 * d2) / ((x0 - x1) * (x0 - x2) * (x0 - x3))
+    w[1] = (d2 * d3 + d0 * d3 + d0 * d2) / ((x1 - x0) * (x1 - x2) * (x1 - x3))
+    w[2] = (d1 * d3 + d0 * d3 + d0 * d1) / ((x2 - x0) * (x2 - x1) * (x2 - x3))
+    w[3] = (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2))
+
+
+@numba.njit(cache=True)
+def kink_quadrature_error(a):
+    """Error of the Dormand-Prince 5th-order quadrature over a unit step of max(0, x - a).
+
+    The integrand's slope jumps by 1 at the fraction ``a`` of the step. Multiplied by the slope
+    jump (W/s) and h^2 it is the energy error (J) of a step that straddles such a kink; the embedded
+    4th-order estimate sees 1-15 % of it (median 5 %), so a kink must be found, not estimated.
+    """
+    e = 0.5 * (1.0 - a) ** 2
+    e -= B3 * max(0.0, C3 - a) + B4 * max(0.0, C4 - a) + B5 * max(0.0, C5 - a) + B6 * (1.0 - a)
+    return abs(e)
 
 
 @numba.njit(cache=True)
@@ -194,11 +223,16 @@ def control_index(g, side, ctrl_g, nctrl):
 
 @numba.njit(cache=True)
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-             pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, dy, want, slot, smp, aux):
+             pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
 
     ``side`` selects one-sided limits at a discontinuity (+1 right, -1 left, 0 interior).
-    ``ci`` is the control segment in force at ground time v. Writes ``dy`` and
+    ``ci`` is the control segment in force at ground time v. For a band sail, components
+    ``i < nbst`` take the band status ``bst[i]`` (1 in band) instead of reading it from their
+    sail-frame frequency: a step freezes the statuses of its start, so every stage, sample and
+    quadrature of one step sees the same mirror (the stage states at the step's end differ from
+    the end state by more than any one-sided offset, and a crossing located to the last digit
+    would otherwise put some stages on the far side of the edge and some not). Writes ``dy`` and
     ``aux[slot] = [force N, beam power at sail W, sail-frame absorbed power W, live count]``;
     with ``want``, ``smp[:, slot, i]`` = [power reflected to the ground plane X (W),
     power on M_DE Y (W), lab frequency after reflection (rad/s), beam power at the
@@ -274,7 +308,10 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
         P = U * f_up(mode, q, W, ds, dde, phi, focus) if U > 0.0 else 0.0
         ws = sD * W
         if P > 0.0:
-            rs, a_s = mirror_ra(sk, sp, stab, ws * wshift)
+            if i < nbst:
+                rs, a_s = (sp[2], sp[3]) if bst[i] == 1 else (sp[4], sp[5])
+            else:
+                rs, a_s = mirror_ra(sk, sp, stab, ws * wshift)
             force_sum += (2.0 * rs + a_s) * P
             spill += U - P
             absr += a_s * P
@@ -320,6 +357,63 @@ def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     wts = np.zeros(4)
     lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g, wts)
     return wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
+
+
+@numba.njit(cache=True)
+def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X, pc_Y, pc_W,
+              npc, hint, smp, bst, nbst):
+    """The step (s) from ``v`` to the first history kink inside [v, v + h] the step must not straddle.
+
+    Every force jump at the sail puts a slope jump into the light reflected there, and its images
+    travel up the component chain; only the first link is a tracked front. Inside a step they
+    are slope jumps at history piece boundaries. The trajectory's error estimate sees the ones
+    that carry force; nothing sees the energies the sail absorbs, transmits or spills, nor the
+    light lost at the ground, which are integrated by the same quadrature (a transmitted
+    out-of-band component carries large power and no force). A boundary whose slope jumps of
+    those powers would cost that quadrature more than ``rtol`` times the energy arrived so far
+    ends the step. Returns ``h`` when there is none.
+    """
+    j = find_piece(v, 1, pc_g, npc, hint[0])
+    if j < 0:
+        return h
+    tol = rtol * max(y[I_ARR], 1e-300)
+    beta = y[IB]
+    sD = math.sqrt((1.0 - beta) / (1.0 + beta))
+    b = par[P_B]
+    mode = int(par[P_DIFF])
+    scut = max(ctrl[2, ci], 1e-300)
+    focus = ctrl[3, ci]
+    wl = np.empty(4)
+    wr = np.empty(4)
+    tiny = 1e-10 * max(1.0, abs(v))
+    while j + 1 < npc:
+        gb = pc_g[j + 1, 0]
+        if gb >= v + h:
+            break
+        # (a piece shorter than ``tiny``, between coincident stops, has no usable slope)
+        if gb > v + tiny and pc_g[j, 3] - pc_g[j, 0] > tiny and pc_g[j + 1, 3] - pc_g[j + 1, 0] > tiny:
+            lagrange4_slope(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], gb, wl)
+            lagrange4_slope(pc_g[j + 1, 0], pc_g[j + 1, 1], pc_g[j + 1, 2], pc_g[j + 1, 3], gb, wr)
+            jump = 0.0  # W/s
+            for m in range(min(min(pc_n[j], pc_n[j + 1]), n0 - 1)):
+                dY = 0.0
+                dX = 0.0
+                for k in range(4):
+                    dY += wr[k] * pc_Y[j + 1, m, k] - wl[k] * pc_Y[j, m, k]
+                    dX += wr[k] * pc_X[j + 1, m, k] - wl[k] * pc_X[j, m, k]
+                W = pc_W[j, m, 3]
+                rg = b * mirror_ra(gk, gp, gtab, W / scut)[0]
+                i = m + 1
+                if i < nbst:
+                    rs = sp[2] if bst[i] == 1 else sp[4]
+                else:
+                    rs = mirror_ra(sk, sp, stab, sD * W)[0]
+                fup = f_up(mode, y[IQ], W, par[P_DS], par[P_DDE], par[P_PHI], focus)
+                jump += abs(dY) * rg * (1.0 - rs * fup) + abs(dX - rg * dY)
+            if jump * h * h * kink_quadrature_error((gb - v) / h) > tol:
+                return gb - v
+        j += 1
+    return h
 
 
 @numba.njit(cache=True)
@@ -410,6 +504,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     kd = np.empty(NY)
     sst = np.empty((4, 3))  # v, q, beta at the four samples
     ncs = np.zeros(4, dtype=np.int64)
+    bst = np.zeros(ncap, dtype=np.int64)  # sail band status of each component over the step
     sail_band = sk == KIND_BAND
     ground_band = gk == KIND_BAND and par[P_DELAY] < 0.5
     while True:
@@ -438,7 +533,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         ci = control_index(v, 1, ctrl[0], nctrl)
         if st[S_FSAL] < 0.5:
             ncs[0] = evaluate(v, y[IQ], y[IB], 1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k1, True, 0, smp, aux)
+                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k1, True, 0, smp, aux, bst, 0)
             st[S_NEVAL] += 1
             st[S_FSAL] = 1.0
         else:
@@ -447,9 +542,16 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         if n0 + 2 > ncap:
             st[S_FSAL] = 0.0
             return ST_GROW_COMPS
+        nbst = 0
+        if sail_band:
+            # the statuses at the step's start (right limits), frozen for the whole step
+            for i in range(n0):
+                bst[i] = in_band(smp[4, 0, i] * (1.0 - EPS_SIDE), sp)
+            nbst = n0
 
         # ---- step limits: history, fronts, controls ----
         h = min(st[S_H], par[P_HMAX])
+        snapped = False  # the step ends on a kink of the history (a piece boundary)
         stop = 0  # 0 none, 1 front list, 2 control change, 3 ground edge, 4 sail edge
         stop_g = 0.0
         if npc > 0:
@@ -462,6 +564,11 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     gb = pc_g[jb, 0]
                     if v + SNAP_MIN * h < gb < v + h:
                         h = gb - v
+                hk = kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X,
+                               pc_Y, pc_W, npc, hint, smp, bst, nbst)
+                if hk < h:
+                    h = hk
+                    snapped = True
         head = int(st[S_FRHEAD])
         if head < int(st[S_NFR]) and fr_g[head] - v <= h:
             h = fr_g[head] - v
@@ -499,11 +606,10 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                         stop = 3
                         stop_g = hi
                         edge_j = m + 1
-        if h <= 0.0:
-            if stop > 0 and h > -1e-9:
-                h = 0.0
-            else:
-                return ST_FAIL
+        if h <= H_TINY * max(1.0, abs(v)) and stop > 0 and h > -1e-9:
+            h = 0.0
+        elif h <= 0.0:
+            return ST_FAIL
         # the sail-time target
         final = False
         dvdt = 1.0 - y[IB]
@@ -521,8 +627,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 final = True
         n_retry = 0
         while True:
-            if h <= 0.0:
+            if h <= 0.0 or (stop > 0 and h <= H_TINY * max(1.0, abs(v))):
                 # a zero-length stop (coincident events): no integration needed
+                h = 0.0
                 for i in range(NY):
                     ynew[i] = y[i]
                     k7[i] = k1[i]
@@ -540,27 +647,27 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             for i in range(NY):
                 ytmp[i] = y[i] + h * A21 * k1[i]
             evaluate(v + C2 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, False, 1, smp, aux)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
             evaluate(v + C3 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k3, False, 1, smp, aux)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k3, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
             evaluate(v + C4 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k4, False, 1, smp, aux)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k4, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
             evaluate(v + C5 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k5, False, 1, smp, aux)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k5, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
             evaluate(vend, ytmp[IQ], ytmp[IB], -1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k6, False, 1, smp, aux)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k6, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
             ncs[3] = evaluate(vend, ynew[IQ], ynew[IB], -1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k7, True, 3, smp, aux)
+                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k7, True, 3, smp, aux, bst, nbst)
             st[S_NEVAL] += 6
             if ynew[IB] >= 1.0 or not math.isfinite(ynew[IB]):
                 err = 1e10
@@ -587,6 +694,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 h = h * max(SHRINK_MIN, SAFETY * err ** -REJ_EXP)
                 stop = 0
                 edge_j = -1
+                snapped = False
                 if final:
                     final = False
                 if h < 1e-14 * max(1.0, abs(v)):
@@ -599,18 +707,23 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     n_retry += 1
                     continue
             if sail_band:
-                # a component's sail-frame frequency crossed a band edge inside the step?
-                nchk = min(ncs[0], ncs[3])
+                # a component's sail-frame frequency crossed a band edge inside the step (its left
+                # limit at the end is past the edge), or within the one-sided offset of the end
+                # (its right limit there is): the step was integrated with the start's statuses
+                nchk = min(nbst, ncs[3])
                 cross = -1
+                at_end = -1
                 for m in range(nchk):
                     if smp[3, 0, m] <= 0.0 and smp[3, 3, m] <= 0.0:
                         continue
-                    s0 = in_band(smp[4, 0, m] * (1.0 - EPS_SIDE), sp)
-                    s1 = in_band(smp[4, 3, m] * (1.0 + EPS_SIDE), sp)
-                    if s0 != s1:
+                    s0 = bst[m]
+                    if in_band(smp[4, 3, m] * (1.0 + EPS_SIDE), sp) != s0:
                         cross = m
                         break
+                    if at_end < 0 and in_band(smp[4, 3, m] * (1.0 - EPS_SIDE), sp) != s0:
+                        at_end = m
                 if cross >= 0 and h > 1e-12 * max(1.0, abs(v)):
+                    s0 = bst[cross]
                     lo = 0.0
                     hi = 1.0
                     for _ in range(200):
@@ -635,11 +748,14 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                         edge_j = cross
                         final = False
                         continue
+                if cross >= 0:
+                    at_end = cross
+                if at_end >= 0:
                     # the crossing sits on the step's end: that end is a front
                     if stop == 0:
                         stop = 4
                         stop_g = vend
-                    edge_j = cross if edge_j < 0 else min(edge_j, cross)
+                    edge_j = at_end if edge_j < 0 else min(edge_j, at_end)
             break
 
         # ---- accept the step ----
@@ -650,7 +766,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             for s, th_ in ((1, L1), (2, L2)):
                 dense(y, ynew, k1, k3, k4, k5, k6, k7, h, th_, kd, 2)
                 ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
-                                  gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, s, smp, aux)
+                                  gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, s, smp, aux, bst, nbst)
                 sst[s, 0] = v + th_ * h
                 sst[s, 1] = kd[IQ]
                 sst[s, 2] = kd[IB]
@@ -658,7 +774,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             # its error feeds the next round trip and the Runge-Kutta estimate cannot see it
             dense(y, ynew, k1, k3, k4, k5, k6, k7, h, 0.5, kd, 2)
             nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
-                          gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, 4, smp, aux)
+                          gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, 4, smp, aux, bst, nbst)
             st[S_NEVAL] += 3
             gq = np.empty(4)
             sx = np.zeros(4)
@@ -774,7 +890,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             fac = min(gmax, max(SHRINK_MIN, fac))
         else:
             fac = gmax
-        if stop == 0 and not final:
+        if stop == 0 and not final and not snapped:
             st[S_H] = h * fac
         else:
             st[S_H] = max(st[S_H], h * fac) if err < 0.5 else h * fac
@@ -788,7 +904,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     smp[c, 2, i] = smp[c, 3, i]  # keep the left limits for the alive check
             npc2 = int(st[S_NPC])
             nr = evaluate(v_end, y[IQ], y[IB], 1, ci2, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc2, hint, k1, True, 0, smp, aux)
+                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc2, hint, k1, True, 0, smp, aux, bst, 0)
             st[S_NEVAL] += 1
             st[S_NCOMP0] = nr
             g_img = v_end + 2.0 * y[IQ] / C
