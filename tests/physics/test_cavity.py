@@ -138,6 +138,36 @@ def test_ledger_closes_einstein(case):
         assert v >= -1e-9 * led.emitted_J
 
 
+# A band sail whose components leave the band one after the other (0.9-1 w_L, no cut-off, b = 1) and a
+# laser cut: out-of-band components carry most of the power through the sail and no force. On the
+# main before this test the ledger closed only to 2.2e-8 at rtol 1e-9 and 1.2e-8 at rtol 1e-10: stage 6
+# of a step ending on an edge landed past it, and the transmitted power's kinks were straddled. The
+# same launch with a perfect sail closes to ~1e-10 at rtol 1e-10; the bar is 10 x rtol.
+BAND_EDGES = {"sail.mirror": "band", "sail.reflectance": 0.95, "sail.absorptance": 0.01,
+              "sail.band_lo_ratio": 0.9, "ground_mirror.mirror": "highpass", "ground_mirror.fill_factor": 1.0,
+              "ground_mirror.cutoff_ratio": 0.0, "model.diffraction": "none", "launch.t_final_s": 30.0}
+
+
+@pytest.mark.parametrize("rtol", [1e-9, 1e-10])
+@pytest.mark.parametrize("cut", [None, 14.0])
+def test_ledger_closes_across_band_edges(rtol, cut):
+    sched = None if cut is None else [(cut, {"power_fraction": 0.0})]
+    res = simulate("seed", {**BAND_EDGES, "solver.rtol": rtol}, schedule=sched, record=None)
+    led = res.ledger
+    assert led.sail_transmitted_J > 0.5 * led.emitted_J  # the out-of-band light is most of the books
+    assert abs(led.relative_residual) < 10 * rtol, (rtol, cut, led)
+
+
+def test_control_changes_an_ulp_apart():
+    """Two control changes one ulp apart are one stop (was a division by zero on a piece of zero length)."""
+    ov = {"sail.mirror": "perfect", "ground_mirror.mirror": "highpass", "model.diffraction": "none",
+          "launch.t_final_s": 30.0, "ground_mirror.fill_factor": 1.0, "ground_mirror.cutoff_ratio": 0.0}
+    sched = [(0.5, {"power_fraction": 0.0, "cutoff_ratio": 1.0, "focus_ratio": 1.0}),
+             (math.nextafter(0.5, 1.0), {"power_fraction": 0.0, "cutoff_ratio": 1.0, "focus_ratio": 0.5})]
+    res = simulate("seed", ov, schedule=sched, record=None)
+    assert abs(res.ledger.relative_residual) < 1e-10
+
+
 def test_ledger_tightens_with_tolerance():
     res = [abs(simulate("seed", {"solver.rtol": rt}, record=None).ledger.relative_residual)
            for rt in (1e-7, 1e-12)]

@@ -55,3 +55,15 @@ def test_no_death_steps_once_per_round_trip():
     trips = 0.02 / (2 * q0 / 299_792_458.0)
     assert r.n_rejected == 0
     assert r.n_steps < trips + 10
+
+
+@pytest.mark.parametrize("a", [0.1, 0.25, 0.5, 0.8, 0.95])
+def test_kink_error_is_the_dp5_error_of_a_ramp_and_the_estimate_misses_it(a):
+    """One step over a slope jump at the fraction a: the kernel's closed form is the step's error,
+    and the embedded estimate sees a small part of it (why kinks are stepped onto, not estimated)."""
+    f = lambda t, y: np.array([max(0.0, t - a)])  # noqa: E731
+    y1, k1, k3, k4, k5, k6, k7 = _dp5_step(f, 0.0, np.array([0.0]), 1.0)
+    err = abs(y1[0] - 0.5 * (1.0 - a) ** 2)
+    assert K.kink_quadrature_error(a) == pytest.approx(err, rel=1e-12, abs=1e-16)
+    est = abs(K.E1 * k1[0] + K.E3 * k3[0] + K.E4 * k4[0] + K.E5 * k5[0] + K.E6 * k6[0] + K.E7 * k7[0])
+    assert est < 0.5 * err
