@@ -1,6 +1,6 @@
 MDEP-Identify-v0:
   n_envs: 8
-  n_timesteps: 1000000.0
+  n_timesteps: 250000
   policy: MlpPolicy
   n_steps: 256
   batch_size: 256
@@ -13,17 +13,20 @@ MDEP-Identify-v0:
   vf_coef: 0.5
   max_grad_norm: 0.5
   normalize: dict(norm_obs=True, norm_reward=True, gamma=0.995)
-  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)
+  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)
   env_wrapper:
   - agents.controllers.learned.SafetyMarginReward:
       penalty: 20.0
       margin: 0.98
+      forfeit: true
+      violation_penalty: 0.5
 agents:
-  seed: 0
+  seed: 2
   vec_env: dummy
   eval_env: MDEP-Identify-v0
   eval_freq: 40000
   n_eval_episodes: 5
   checkpoint_freq: 100000
+  checkpoint_minutes: 10.0
   device: cpu
   resumed_from: null
