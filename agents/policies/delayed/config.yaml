@@ -1,6 +1,6 @@
 MDEP-Delayed-v0:
   n_envs: 8
-  n_timesteps: 1000000.0
+  n_timesteps: 400000
   policy: MlpPolicy
   n_steps: 256
   batch_size: 256
@@ -18,12 +18,15 @@ MDEP-Delayed-v0:
   - agents.controllers.learned.SafetyMarginReward:
       penalty: 20.0
       margin: 0.98
+      forfeit: true
+      violation_penalty: 0.5
 agents:
-  seed: 0
+  seed: 1
   vec_env: dummy
   eval_env: MDEP-Delayed-v0
   eval_freq: 40000
   n_eval_episodes: 5
   checkpoint_freq: 100000
+  checkpoint_minutes: 10.0
   device: cpu
   resumed_from: null
