@@ -1,9 +1,9 @@
 """A trained PPO run folder (or a shipped policy folder) as a :class:`agents.common.Policy`.
 
 Nothing is unpickled: the normalisation statistics are ``vecnormalize.npz`` (plain arrays), the
-config is read with ``yaml.safe_load`` and its ``policy_kwargs`` with :mod:`agents.literals`, and
-the model zip is loaded by :func:`agents.artifacts.load_ppo`, which replaces every pickled entry
-of SB3's zip by a rebuilt one. Still, **a model zip is an SB3 pickle container: SB3's own
+config is read with the bounded YAML loader (``mdep_env.yaml_input``) and its ``policy_kwargs``
+with :mod:`agents.literals`, and the model zip is loaded by :func:`agents.artifacts.load_ppo`,
+which replaces every pickled entry of SB3's zip by a rebuilt one. Still, **a model zip is an SB3 pickle container: SB3's own
 ``PPO.load`` executes code from it; use model zips from trusted sources only.** A shipped policy
 folder (agents/policies/*) carries ``SHA256SUMS``, verified before anything is loaded.
 """
@@ -13,11 +13,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
 from agents.common import OBS_BETA, Policy, structured_to_controls
 from agents.literals import parse_kwargs
+from mdep_env.yaml_input import load_yaml_file
 
 __all__ = ["DEFAULT_POLICY_DIR", "SHIPPED_POLICIES_DIR", "PPOPolicy"]
 
@@ -33,7 +33,7 @@ def _is_shipped(folder: Path) -> bool:
 
 def run_hyperparameters(cfg: Path) -> dict:
     """A run folder's config.yaml: the env id's hyper-parameters, ``policy_kwargs`` parsed as a literal."""
-    data = yaml.safe_load(cfg.read_text()) or {}
+    data = load_yaml_file(cfg) or {}  # bounded: a run folder may come from anywhere
     key = next((k for k in data if k != "agents"), None)
     hp = dict(data.get(key) or {}) if key else {}
     if "policy_kwargs" in hp:

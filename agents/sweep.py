@@ -54,6 +54,7 @@ import yaml
 
 from agents.literals import parse_kwargs
 from agents.train_config import AGENT_DEFAULTS, ZOO_KEYS, load_config
+from mdep_env.yaml_input import YAMLInputError, load_yaml_file
 
 __all__ = ["SweepError", "SweepSpec", "aggregate", "load_sweep", "run_sweep", "run_trial", "search_space", "train_run"]
 
@@ -138,8 +139,10 @@ def load_sweep(path: str | Path) -> SweepSpec:
     p = Path(path)
     if not p.exists():
         raise SweepError(f"sweep file {str(p)!r} does not exist")
-    with open(p) as fh:
-        data = yaml.safe_load(fh) or {}
+    try:  # bounded: size, alias expansion, depth and duplicate keys (mdep_env.yaml_input)
+        data = load_yaml_file(p) or {}
+    except YAMLInputError as exc:
+        raise SweepError(str(exc)) from None
     if not isinstance(data, Mapping):
         raise SweepError(f"{p}: a sweep file must be a mapping")
     unknown = set(data) - SWEEP_KEYS
@@ -229,8 +232,7 @@ def n_trials(spec: SweepSpec) -> int:
 
 def trial_config(spec: SweepSpec, params: Mapping[str, Any]) -> dict[str, Any]:
     """The agents.train YAML of one trial: the sweep's train_config with the trial's parameters applied."""
-    with open(spec.train_config) as fh:
-        data = yaml.safe_load(fh)
+    data = load_yaml_file(spec.train_config)
     hp = data[spec.env_id]
     agents = data.setdefault("agents", {}) or {}
     data["agents"] = agents

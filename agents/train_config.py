@@ -20,9 +20,8 @@ import importlib
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from agents.literals import parse_kwargs
+from mdep_env.yaml_input import YAMLInputError, load_yaml_text
 
 __all__ = [
     "AGENT_DEFAULTS",
@@ -157,13 +156,10 @@ def load_config(path: str | Path | dict[str, Any], env_id: str | None = None) ->
             raise ConfigError(f"{src}: no such config file")
         if p.stat().st_size > MAX_CONFIG_BYTES:
             raise ConfigError(f"{src}: {p.stat().st_size} bytes; a training config is at most {MAX_CONFIG_BYTES}")
-        try:
-            data = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" (line {mark.line + 1})" if mark is not None else ""
-            why = getattr(exc, "problem", None) or type(exc).__name__
-            raise ConfigError(f"{src}: not valid YAML{where}: {why}") from None
+        try:  # bounded: alias expansion, depth and duplicate keys (mdep_env.yaml_input)
+            data = load_yaml_text(p.read_text(), src) or {}
+        except YAMLInputError as exc:
+            raise ConfigError(f"not valid YAML: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{src}: must be a mapping of env ids to settings")
     if env_id is None:

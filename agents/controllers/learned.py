@@ -14,9 +14,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 
 from agents.controllers.ground import GroundPolicy, GroundView
+from mdep_env.yaml_input import load_yaml_file
 
 __all__ = ["LearnedPolicy", "SafetyMarginReward"]
 
@@ -115,7 +115,7 @@ class LearnedPolicy(GroundPolicy):
         cfg = {}
         hp = {}
         if (self.run_dir / "config.yaml").exists():
-            cfg = yaml.safe_load((self.run_dir / "config.yaml").read_text()) or {}
+            cfg = load_yaml_file(self.run_dir / "config.yaml") or {}
             hp = run_hyperparameters(self.run_dir / "config.yaml")
         self.model = load_ppo(self.run_dir / model, hp=hp, device="cpu")
         self.name = name or f"{algo}:{self.run_dir.name}"
