@@ -156,6 +156,18 @@ class EpisodeRecord:
     terminated: bool = False
     parameters: dict[str, float] = field(default_factory=dict)
 
+    def log_step(self, info: dict[str, Any]) -> None:
+        """Append the true state of one ``info`` (reset or step) to the trajectories (NaN where absent)."""
+        nan = float("nan")
+        self.t_s.append(float(info["t_s"]))
+        self.beta.append(float(info["beta"]))
+        tk, tp = info.get("T_K"), info.get("T_peak_step_K")
+        self.T_K.append(float(tk) if tk is not None else nan)
+        self.T_peak_step_K.append(float(tp) if tp is not None else nan)
+        c = info.get("controls") or {}
+        self.power_fraction.append(float(c.get("power_fraction", nan)))
+        self.cutoff_ratio.append(float(c.get("cutoff_ratio", nan)))
+
     @property
     def violation(self) -> bool:
         """Peak temperature of the episode above the thermal limit (or the sail destroyed)."""
@@ -206,23 +218,12 @@ def run_episode(env: gym.Env, policy, seed: int, env_id: str = "", options: dict
     rec.parameters = dict(info.get("parameters") or {})
     rec.T_limit_K = info.get("T_limit_K")
 
-    def log(info, first=False):
-        rec.t_s.append(float(info["t_s"]))
-        rec.beta.append(float(info["beta"]))
-        tk = info.get("T_K")
-        rec.T_K.append(float(tk) if tk is not None else float("nan"))
-        tp = info.get("T_peak_step_K")
-        rec.T_peak_step_K.append(float(tp) if tp is not None else float("nan"))
-        c = info.get("controls") or {}
-        rec.power_fraction.append(float(c.get("power_fraction", float("nan"))))
-        rec.cutoff_ratio.append(float(c.get("cutoff_ratio", float("nan"))))
-
-    log(info, first=True)
+    rec.log_step(info)
     while True:
         action = policy.predict(obs, info, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
         rec.rewards.append(float(reward))
-        log(info)
+        rec.log_step(info)
         if terminated or truncated:
             break
     finish_record(rec, info, terminated)

@@ -223,17 +223,7 @@ def run_ground_episode(
     rec.T_limit_K = info.get("T_limit_K")
     commands: list[tuple[float, dict[str, float]]] = []
 
-    def log(info):
-        rec.t_s.append(float(info["t_s"]))
-        rec.beta.append(float(info["beta"]))
-        tk, tp = info.get("T_K"), info.get("T_peak_step_K")
-        rec.T_K.append(float(tk) if tk is not None else math.nan)
-        rec.T_peak_step_K.append(float(tp) if tp is not None else math.nan)
-        c = info.get("controls") or {}
-        rec.power_fraction.append(float(c.get("power_fraction", math.nan)))
-        rec.cutoff_ratio.append(float(c.get("cutoff_ratio", math.nan)))
-
-    log(info)
+    rec.log_step(info)
     k = 0
     t_ground = 0.0
     while True:
@@ -244,7 +234,7 @@ def run_ground_episode(
         k += 1
         t_ground = float(info["t_s"])  # the env's clock: the ground and the sail share t
         rec.rewards.append(float(reward))
-        log(info)
+        rec.log_step(info)
         if terminated or truncated:
             break
     finish_record(rec, info, terminated)
