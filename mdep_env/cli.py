@@ -50,6 +50,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if result.peak_temperature_K == result.peak_temperature_K:
         print(f"peak temperature    {result.peak_temperature_K:.2f} K")
     print(f"components          alive {result.final.components_alive}, created {result.final.components_created}")
+    if result.components_merged:
+        print(f"lumped tail         {result.components_merged} components lumped (solver.merge_after = "
+              f"{scenario.solver.merge_after}); energy misplaced at mirror edges <= {result.merge_error_bound_J:.3e} J")
     print("energy ledger (J)")
     for key in ("emitted_J", "kinetic_J", "absorbed_J", "sail_transmitted_J", "sail_spill_J", "ground_lost_J",
                 "dropped_J", "in_flight_up_J", "in_flight_down_J", "residual_J"):

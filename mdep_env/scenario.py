@@ -88,6 +88,10 @@ def _num(unit: str, lo=None, hi=None, lo_open=False, hi_open=False, doc="") -> F
     return Field(float, unit, lo, hi, lo_open, hi_open, None, doc)
 
 
+def _count(lo: int, hi: int, doc: str = "") -> Field:
+    return Field(int, "", lo, hi, doc=doc)
+
+
 def _choice(*choices: Any, doc: str = "") -> Field:
     return Field(str, "", choices=choices, doc=doc)
 
@@ -135,6 +139,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "max_step_s": _num("s", 0.0, 1e9, lo_open=True, doc="largest step in ground time"),
         "max_work": _num("", 1.0, 1e15, doc="refuse a run whose estimated work (steps x live components) exceeds this"),
         "max_memory_MB": _num("MB", 1.0, 1e7, doc="refuse a run whose estimated solver memory exceeds this"),
+        "merge_after": _count(0, 100_000, doc="components beyond this many are lumped into one tail where the "
+                              "mirrors cannot tell them apart (within rtol; docs/solver.md); 0: never"),
     },
 }
 
@@ -158,7 +164,8 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "ground_mirror": {"mirror": "highpass", "cutoff_ratio": 0.5, "fill_factor": 0.9, "reflectance": 1.0},
     "launch": {"q0_m": 3.5e7, "t_final_s": 500.0, "power_fraction": 1.0, "focus_ratio": 1.0},
     "model": {"convention": "einstein", "delay": "exact", "diffraction": "gaussian", "recursion_doppler": True},
-    "solver": {"rtol": 1e-10, "power_tol": 1e-12, "max_step_s": 1e9, "max_work": 2e7, "max_memory_MB": 1000.0},
+    "solver": {"rtol": 1e-10, "power_tol": 1e-12, "max_step_s": 1e9, "max_work": 2e7, "max_memory_MB": 1000.0,
+               "merge_after": 256},
 }
 
 
@@ -278,6 +285,10 @@ def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
         bad |= x > spec.hi or (spec.hi_open and x == spec.hi)
     if bad:
         raise ScenarioError(f"{path} = {short_repr(value)} is out of range; allowed {spec.allowed()}")
+    if spec.kind is int:
+        if x != math.floor(x):
+            raise ScenarioError(f"{path} = {short_repr(value)} must be a whole number; allowed {spec.allowed()}")
+        return int(x)
     return x
 
 

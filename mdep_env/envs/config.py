@@ -338,6 +338,7 @@ def check_randomization_budget(
     if "payload_ratio" in rand:
         axes.append(("payload_ratio", "payload_ratio", _draw_bounds(rand["payload_ratio"], s.sail.payload_ratio)))
     r_sail = sail_reflectance
+    sail_flat = None if sail_reflectance is None else False  # a sail of its own: no tail lumping assumed
     if "reflectance" in rand:
         if r_sail is None:
             r_sail = s.sail.reflectance if s.sail.mirror in ("constant", "band") else 1.0
@@ -354,7 +355,7 @@ def check_randomization_budget(
 
     worst = None  # (excess ratio, values, estimate)
     for values in itertools.product(*(b for _, _, b in axes)):
-        e = estimate_work(corner_scenario(values), record, r_sail)
+        e = estimate_work(corner_scenario(values), record, r_sail, sail_flat)
         if not (e.work <= s.solver.max_work and e.memory_MB <= s.solver.max_memory_MB):  # NaN is refused too
             ratio = max(e.work / s.solver.max_work, e.memory_MB / s.solver.max_memory_MB)
             ratio = ratio if ratio == ratio else math.inf
@@ -369,7 +370,7 @@ def check_randomization_budget(
     for i, (key, _, bounds) in enumerate(axes):
         other = list(values)
         other[i] = bounds[1] if values[i] == bounds[0] else bounds[0]
-        if estimate_work(corner_scenario(tuple(other)), record, r_sail).work < 0.99 * e.work:
+        if estimate_work(corner_scenario(tuple(other)), record, r_sail, sail_flat).work < 0.99 * e.work:
             culprits.append(f"{where}.{key}")
     if not culprits:
         culprits = [f"{where}.{key}" for key, _, _ in axes] or [f"{where}.reflectance"]

@@ -100,7 +100,43 @@ def _lifetime_round_trips(s: Scenario, beta: np.ndarray, sail_reflectance: float
     return life
 
 
-def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None) -> WorkEstimate:
+def piecewise_constant(m: Mirror) -> bool:
+    """True for a mirror whose response is constant between its edges (constant and band mirrors)."""
+    return isinstance(m, ConstantMirror | BandMirror)
+
+
+CAPTURE_Q_MARGIN = 10.0  # the DEP motion is a lower bound of the distance: test the capture this much farther
+
+
+def tail_lumping_expected(s: Scenario, q_max_m: float, sail_flat: bool | None = None) -> bool:
+    """Whether the integrator will lump old components into a tail (``solver.merge_after``).
+
+    It lumps components that neither mirror nor the capture fractions tell apart within rtol
+    (:func:`mdep_env.physics.kernel.responses_alike`): expected when both mirrors are constant
+    between their edges and the capture fractions are 1 to within rtol at every frequency above
+    the cut-off out to ``CAPTURE_Q_MARGIN x q_max_m``.
+    """
+    if s.solver.merge_after <= 0:
+        return False
+    if sail_flat is None:
+        sail_flat = s.sail.mirror in ("perfect", "constant", "band")
+    if not sail_flat or s.ground_mirror.mirror not in ("highpass", "constant", "none"):
+        return False
+    mode = s.model.diffraction
+    if mode == "none":
+        return True
+    if mode == "gaussian_focus":
+        return False
+    w = s.omega_L_rad_s * max(s.ground_mirror.cutoff_ratio, 1e-3)
+    q = CAPTURE_Q_MARGIN * q_max_m
+    x = s.sail_diameter_m * s.laser.array_diameter_m * w / C_M_S / q
+    f = -math.expm1(-0.5 * (x / (4.0 * s.laser.truncation_phi)) ** 2) if mode == "gaussian" else \
+        min((x / (4.0 * math.pi * 1.22)) ** 2, 1.0)
+    return 1.0 - f <= s.solver.rtol
+
+
+def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None,
+                  sail_flat: bool | None = None) -> WorkEstimate:
     """Estimate the cost of integrating scenario ``s`` (see the module docstring); takes ~1 ms.
 
     Parameters
@@ -109,6 +145,8 @@ def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: f
     record : the simulator's record level ("nodes", "spectrum" or None): records cost memory.
     sail_reflectance : the sail's highest reflectance when the simulator is given a sail mirror of
         its own (a thermal model's, a randomised one: :func:`max_reflectance`); None: the scenario's.
+    sail_flat : whether that mirror is constant between its edges (:func:`piecewise_constant`);
+        None: from the scenario.
     """
     tf = s.launch.t_final_s
     q0 = s.launch.q0_m
@@ -128,6 +166,9 @@ def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: f
     n_trips = float(trips[-1])
     life = _lifetime_round_trips(s, beta, sail_reflectance)
     live = np.minimum(trips + 1.0, life)
+    if tail_lumping_expected(s, float(np.max(q)), sail_flat):
+        # old components that no mirror tells apart are lumped into one tail (docs/solver.md)
+        live = np.minimum(live, s.solver.merge_after + 1.0)
     # steps: the fronts (a few per round trip), the step-size cap, and the smooth floor
     recycled = 0.0 if s.ground_mirror.mirror == "none" else 1.0
     step_rate = STEPS_PER_ROUND_TRIP * recycled * rate + 1.0 / s.solver.max_step_s
@@ -147,7 +188,8 @@ def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: f
                         memory_MB=(hist + rec) / 1e6, seconds=seconds)
 
 
-def check_budget(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None) -> WorkEstimate:
+def check_budget(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None,
+                 sail_flat: bool | None = None) -> WorkEstimate:
     """The estimate of :func:`estimate_work`, or a one-line ScenarioError past the budget.
 
     Raises
@@ -156,7 +198,7 @@ def check_budget(s: Scenario, record: str | None = "nodes", sail_reflectance: fl
         If the estimated work exceeds ``solver.max_work`` or the memory ``solver.max_memory_MB``;
         the message gives the estimate, its cause and the knobs that change it.
     """
-    e = estimate_work(s, record, sail_reflectance)
+    e = estimate_work(s, record, sail_reflectance, sail_flat)
     why = (f"{e.round_trips:.3g} light round trips (q0 = {s.launch.q0_m:g} m, t_final = {s.launch.t_final_s:g} s) "
            f"with up to {e.live_components_max:.3g} live components, {e.steps:.3g} steps")
     if not e.work <= s.solver.max_work:  # NaN or inf (q0 -> 0) is refused too

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from mdep_env.physics import kernel as K
-from mdep_env.physics.budget import check_budget, max_reflectance
+from mdep_env.physics.budget import check_budget, max_reflectance, piecewise_constant
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
@@ -171,6 +171,10 @@ class SimulationResult:
     #: rejected steps by the estimate that rejected them: Runge-Kutta error of q, of beta, of the
     #: ground-energy quadrature, and the history-interpolant check (docs/solver.md)
     rejected_by: dict[str, int] = field(default_factory=dict)
+    #: components absorbed into a lumped tail (``solver.merge_after``; docs/solver.md, "Lumped tail")
+    components_merged: int = 0
+    #: upper bound on the energy a lumped tail misplaced while its members straddled a mirror edge, J
+    merge_error_bound_J: float = 0.0
 
     @property
     def delta_v_over_c(self) -> float:
@@ -195,6 +199,8 @@ class SimulationResult:
             "peak_temperature_K": None if math.isnan(self.peak_temperature_K) else self.peak_temperature_K,
             "components_alive": self.final.components_alive,
             "components_created": self.final.components_created,
+            "components_merged": self.components_merged,
+            "merge_error_bound_J": self.merge_error_bound_J,
             "ledger": self.ledger.as_dict(),
             "n_steps": self.n_steps,
             "n_rejected": self.n_rejected,
@@ -287,7 +293,8 @@ class Simulator:
         self.record = record
         s = self.scenario
         #: the a-priori cost of the launch; past solver.max_work / max_memory_MB this raises ScenarioError
-        self.work_estimate = check_budget(s, record, max_reflectance(sail) if sail is not None else None)
+        self.work_estimate = check_budget(s, record, max_reflectance(sail) if sail is not None else None,
+                                          piecewise_constant(sail) if sail is not None else None)
         self._sail = sail if sail is not None else sail_mirror(s)
         g, b, design = ground if ground is not None else ground_mirror(s)
         self._ground, self._b, self._cut_design = g, b, design
@@ -316,6 +323,7 @@ class Simulator:
         par[K.P_DOPP] = 1.0 if s.model.recursion_doppler else 0.0
         par[K.P_P0] = s.laser.power_W
         par[K.P_THERM] = 1.0 if thermal is not None else 0.0
+        par[K.P_MERGE] = float(s.solver.merge_after)
         self._par = par
         t0 = time.perf_counter()
         self.reset()
@@ -356,12 +364,15 @@ class Simulator:
             self._pc_X = np.zeros((pcap, ncap, 4))
             self._pc_Y = np.zeros((pcap, ncap, 4))
             self._pc_W = np.zeros((pcap, ncap, 4))
+            self._pc_lo = np.zeros((pcap, 4))
+            self._pc_hi = np.zeros((pcap, 4))
+            self._pc_tl = np.zeros(pcap, dtype=np.int64)
             self._pc_cum = np.zeros(pcap)
             self._pc_E = np.zeros(pcap)
             self._fr_g = np.zeros(256)
             self._fr_j = np.zeros(256, dtype=np.int64)
-            self._smp = np.zeros((5, 5, ncap))
-            self._aux = np.zeros((5, 4))
+            self._smp = np.zeros((K.NSMP, 5, ncap))
+            self._aux = np.zeros((5, K.NAUX))
             level = RECORD_LEVELS[self.record]
             self._rec = np.zeros((4096 if level else 1, 10))
             self._rec_c = np.zeros((4096 if level > 1 else 1, ncap if level > 1 else 1, 2))
@@ -488,8 +499,8 @@ class Simulator:
         return K.advance(
             t_s, self._par, self._y, self._st, self._k1, self._ctrl, self._nctrl,
             self._sk[0], self._sk[1], self._sk[2], self._gk[0], self._gk[1], self._gk[2], self._th_p, self._th_c,
-            self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_cum,
-            self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
+            self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_lo, self._pc_hi, self._pc_tl,
+            self._pc_cum, self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
         )
 
     def advance(self, dt_s: float) -> SailState:
@@ -517,13 +528,13 @@ class Simulator:
         first_needed = int(np.searchsorted(self._pc_g[:npc, 3], v, side="left"))
         drop = max(0, first_needed - 2)
         if drop > npc // 4:
-            for a in (self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W,
-                      self._pc_cum, self._pc_E):
+            for a in (self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_lo, self._pc_hi,
+                      self._pc_tl, self._pc_cum, self._pc_E):
                 a[: npc - drop] = a[drop:npc]
             self._st[K.S_NPC] = npc - drop
             self._st[K.S_HINT] = 0
             return
-        for name in ("_pc_g", "_pc_t", "_pc_n", "_pc_X", "_pc_Y", "_pc_W", "_pc_cum", "_pc_E"):
+        for name in ("_pc_g", "_pc_t", "_pc_n", "_pc_X", "_pc_Y", "_pc_W", "_pc_lo", "_pc_hi", "_pc_tl", "_pc_cum", "_pc_E"):
             a = getattr(self, name)
             setattr(self, name, np.concatenate([a, np.zeros_like(a)], axis=0))
 
@@ -651,6 +662,7 @@ class Simulator:
             rejected_by={name: int(self._st[i]) for name, i in (("rk_q", K.S_REJ_Q), ("rk_beta", K.S_REJ_B),
                                                                  ("ledger_quadrature", K.S_REJ_E),
                                                                  ("history", K.S_REJ_H))},
+            components_merged=int(self._st[K.S_NMERGE]), merge_error_bound_J=float(self._st[K.S_MERR]),
         )
 
 

@@ -59,7 +59,8 @@ P_HMAX = 11  # max step, s
 P_DOPP = 12  # 1: Doppler shift in the recursion
 P_P0 = 13  # maximum laser power, W
 P_THERM = 14  # 1: thermal table present
-NPAR = 15
+P_MERGE = 15  # components beyond this many may be lumped into one tail (0: never)
+NPAR = 16
 
 # Integrator scalars -------------------------------------------------------
 S_V = 0  # current ground time v, s
@@ -89,7 +90,13 @@ S_REJ_E = 23  # ... of the ground-energy quadrature
 S_REJ_H = 24  # rejections by the history-interpolant check
 S_ERRPREV = 25  # error norm of the previous accepted step
 S_REJFLAG = 26  # 1 if the step now being taken followed a rejection
-NS = 27
+S_MERR = 27  # bound on the energy a lumped tail misplaced at a mirror edge, J
+S_NMERGE = 28  # components absorbed into a lumped tail
+NS = 29
+
+# Per-sample channels of smp (see evaluate) and of aux
+NSMP = 7
+NAUX = 5
 
 ST_DONE = 0
 ST_GROW_PIECES = 1
@@ -223,7 +230,7 @@ def control_index(g, side, ctrl_g, nctrl):
 
 @numba.njit(cache=True)
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-             pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, dy, want, slot, smp, aux, bst, nbst):
+             pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
 
     ``side`` selects one-sided limits at a discontinuity (+1 right, -1 left, 0 interior).
@@ -233,11 +240,14 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     quadrature of one step sees the same mirror (the stage states at the step's end differ from
     the end state by more than any one-sided offset, and a crossing located to the last digit
     would otherwise put some stages on the far side of the edge and some not). Writes ``dy`` and
-    ``aux[slot] = [force N, beam power at sail W, sail-frame absorbed power W, live count]``;
+    ``aux[slot] = [force N, beam power at sail W, sail-frame absorbed power W, live count,
+    power reaching the ground plane of a lumped tail that straddles a mirror edge W]``;
     with ``want``, ``smp[:, slot, i]`` = [power reflected to the ground plane X (W),
     power on M_DE Y (W), lab frequency after reflection (rad/s), beam power at the
-    sail P (W), sail-frame frequency (rad/s)] of component i. Returns the number
-    of components at the sail (live or not).
+    sail P (W), sail-frame frequency (rad/s), lowest and highest member's lab frequency after
+    reflection (rad/s; the frequency itself unless i is a lumped tail)] of component i. The
+    newest history slot of a piece with ``pc_tl`` set is a lumped tail whose lowest and highest
+    members' frequencies are ``pc_lo`` and ``pc_hi``. Returns the number of components at the sail (live or not).
     """
     D = (1.0 - beta) / (1.0 + beta)
     sD = math.sqrt(D)
@@ -259,6 +269,8 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     n_hist = 0
     j = -1
     cig = ci
+    rtol = par[P_RTOL]
+    straddle = 0.0
     if par[P_DELAY] < 0.5:
         j = find_piece(v, side, pc_g, npc, hint[0])
         if j >= 0:
@@ -302,9 +314,19 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
                 X = 0.0
             if Y < 0.0:
                 Y = 0.0
-            U = b * mirror_ra(gk, gp, gtab, W * wshift / scut)[0] * Y
+            rg = mirror_ra(gk, gp, gtab, W * wshift / scut)[0]
+            U = b * rg * Y
             glost += X - U
             gdep += U
+            if i == n_hist and pc_tl[j] == 1 and X > 0.0:
+                # a lumped tail: its members span [Wlo, Whi]; where a mirror or a capture fraction
+                # tells its lowest or highest member from its mean, the members on the far side are
+                # misplaced (at most the whole tail's power)
+                Wlo = wts[0] * pc_lo[j, 0] + wts[1] * pc_lo[j, 1] + wts[2] * pc_lo[j, 2] + wts[3] * pc_lo[j, 3]
+                Whi = wts[0] * pc_hi[j, 0] + wts[1] * pc_hi[j, 1] + wts[2] * pc_hi[j, 2] + wts[3] * pc_hi[j, 3]
+                if not (responses_alike(Wlo, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)
+                        and responses_alike(Whi, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)):
+                    straddle += X
         P = U * f_up(mode, q, W, ds, dde, phi, focus) if U > 0.0 else 0.0
         ws = sD * W
         if P > 0.0:
@@ -331,6 +353,14 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
             smp[2, slot, i] = Wn
             smp[3, slot, i] = P
             smp[4, slot, i] = ws
+            if i == n_hist and i > 0 and pc_tl[j] == 1:
+                Wlo = wts[0] * pc_lo[j, 0] + wts[1] * pc_lo[j, 1] + wts[2] * pc_lo[j, 2] + wts[3] * pc_lo[j, 3]
+                Whi = wts[0] * pc_hi[j, 0] + wts[1] * pc_hi[j, 1] + wts[2] * pc_hi[j, 2] + wts[3] * pc_hi[j, 3]
+                smp[5, slot, i] = D * Wlo if dopp else Wlo
+                smp[6, slot, i] = D * Whi if dopp else Whi
+            else:
+                smp[5, slot, i] = Wn
+                smp[6, slot, i] = Wn
     force = D / C * force_sum
     dy[IQ] = C * beta * inv1mb
     dy[IB] = (1.0 - beta * beta) ** 1.5 * force / (par[P_M] * C) * inv1mb
@@ -345,7 +375,34 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     aux[slot, 1] = psail
     aux[slot, 2] = absr * Dkm1
     aux[slot, 3] = nalive
+    aux[slot, 4] = straddle
     return ncomp
+
+
+@numba.njit(cache=True)
+def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, tol):
+    """True if light of lab frequencies ``w1`` and ``w2`` (rad/s, on its way to M_DE) is treated alike.
+
+    Alike means within ``tol`` in everything the next round trip applies to a component's power:
+    M_DE's reflectance (with the cut-off ``scut``), the capture fractions up and down, and the
+    sail's reflectance and absorptance (sail-frame factor ``sD``, the present one). Components that
+    are alike in all of these gain the same factors, so their sum and power-weighted mean frequency
+    carry them (docs/solver.md, "Lumped tail").
+    """
+    mode = int(par[P_DIFF])
+    ds = par[P_DS]
+    dde = par[P_DDE]
+    phi = par[P_PHI]
+    if abs(mirror_ra(gk, gp, gtab, w1 / scut)[0] - mirror_ra(gk, gp, gtab, w2 / scut)[0]) > tol:
+        return False
+    if abs(f_up(mode, q, w1, ds, dde, phi, focus) - f_up(mode, q, w2, ds, dde, phi, focus)) > tol:
+        return False
+    r1, a1 = mirror_ra(sk, sp, stab, sD * w1)
+    r2, a2 = mirror_ra(sk, sp, stab, sD * w2)
+    if abs(r1 - r2) > tol or abs(a1 - a2) > tol:
+        return False
+    D = sD * sD
+    return abs(f_down(mode, q, D * w1, ds, dde, phi) - f_down(mode, q, D * w2, ds, dde, phi)) <= tol
 
 
 @numba.njit(cache=True)
@@ -462,6 +519,53 @@ def insert_front(g, jlo, fr_g, fr_j, st):
 
 
 @numba.njit(cache=True)
+def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi,
+              st):
+    """Lump the newest slots of piece ``npc`` (``n`` of them) into one tail, down to ``mcap`` slots.
+
+    Slot ``n - 1`` (the oldest light, possibly a tail already, its lowest member's frequency in
+    ``pc_lo[npc]``, its highest in ``pc_hi[npc]``) absorbs slot ``n - 2`` while there are more than
+    ``mcap`` and the newcomer is alike (:func:`responses_alike`, tolerance rtol, at each of the four
+    samples) to both the tail's mean frequency and its lowest member: powers add (so the ledger's sums are unchanged), the
+    frequency becomes the power-weighted mean. Returns the slots left.
+    """
+    tol = par[P_RTOL]
+    scut = max(scut_ratio, 1e-300)
+    while n > mcap:
+        i = n - 2
+        t = n - 1
+        for s in range(4):
+            # (a slot without power at a sample has no frequency there to compare)
+            if pc_X[npc, i, s] <= 0.0 or pc_X[npc, t, s] <= 0.0:
+                continue
+            sD = math.sqrt((1.0 - sst[s, 2]) / (1.0 + sst[s, 2]))
+            wi = pc_W[npc, i, s]
+            if not (responses_alike(wi, pc_W[npc, t, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk, gp,
+                                    gtab, tol)
+                    and responses_alike(wi, pc_lo[npc, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk,
+                                        gp, gtab, tol)):
+                return n
+        for s in range(4):
+            xi = pc_X[npc, i, s]
+            xt = pc_X[npc, t, s]
+            wi = pc_W[npc, i, s]
+            if xt <= 0.0:
+                pc_lo[npc, s] = wi
+                pc_hi[npc, s] = wi
+            elif xi > 0.0:
+                pc_W[npc, i, s] = (xi * wi + xt * pc_W[npc, t, s]) / (xi + xt)
+                pc_lo[npc, s] = min(pc_lo[npc, s], wi)
+                pc_hi[npc, s] = max(pc_hi[npc, s], wi)
+            else:
+                pc_W[npc, i, s] = pc_W[npc, t, s]
+            pc_X[npc, i, s] = xi + xt
+            pc_Y[npc, i, s] += pc_Y[npc, t, s]
+        st[S_NMERGE] += 1
+        n -= 1
+    return n
+
+
+@numba.njit(cache=True)
 def piece_integral(pg, vals, a, b):
     """Integral over ground time [a, b] of the cubic through (pg[k], vals[k]) (5-point Gauss)."""
     if b <= a:
@@ -477,7 +581,7 @@ def piece_integral(pg, vals, a, b):
 
 @numba.njit(cache=True, nogil=True)
 def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
-            pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_cum, pc_E, fr_g, fr_j,
+            pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
             smp, aux, rec, rec_c, rec_level):
     """Integrate until the sail time ``v + q/c`` equals ``t_target`` (s), stepping onto every front.
 
@@ -491,6 +595,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     rcap = rec.shape[0]
     rtol = par[P_RTOL]
     ptol = par[P_PTOL]
+    mcap = int(par[P_MERGE])
     hint = np.zeros(1, dtype=np.int64)
     hint[0] = int(st[S_HINT])
     ynew = np.empty(NY)
@@ -533,7 +638,8 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         ci = control_index(v, 1, ctrl[0], nctrl)
         if st[S_FSAL] < 0.5:
             ncs[0] = evaluate(v, y[IQ], y[IB], 1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k1, True, 0, smp, aux, bst, 0)
+                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
+                              npc, hint, k1, True, 0, smp, aux, bst, 0)
             st[S_NEVAL] += 1
             st[S_FSAL] = 1.0
         else:
@@ -633,10 +739,10 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                 for i in range(NY):
                     ynew[i] = y[i]
                     k7[i] = k1[i]
-                for c in range(5):
+                for c in range(NSMP):
                     for i in range(n0):
                         smp[c, 3, i] = smp[c, 0, i]
-                for c in range(4):
+                for c in range(NAUX):
                     aux[3, c] = aux[0, c]
                 ncs[3] = n0
                 err = 0.0
@@ -647,27 +753,28 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             for i in range(NY):
                 ytmp[i] = y[i] + h * A21 * k1[i]
             evaluate(v + C2 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, False, 1, smp, aux, bst, nbst)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k2, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
             evaluate(v + C3 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k3, False, 1, smp, aux, bst, nbst)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k3, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
             evaluate(v + C4 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k4, False, 1, smp, aux, bst, nbst)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k4, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
             evaluate(v + C5 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k5, False, 1, smp, aux, bst, nbst)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k5, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
             evaluate(vend, ytmp[IQ], ytmp[IB], -1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k6, False, 1, smp, aux, bst, nbst)
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k6, False, 1, smp, aux, bst, nbst)
             for i in range(NY):
                 ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
             ncs[3] = evaluate(vend, ynew[IQ], ynew[IB], -1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k7, True, 3, smp, aux, bst, nbst)
+                              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
+                              npc, hint, k7, True, 3, smp, aux, bst, nbst)
             st[S_NEVAL] += 6
             if ynew[IB] >= 1.0 or not math.isfinite(ynew[IB]):
                 err = 1e10
@@ -766,7 +873,8 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             for s, th_ in ((1, L1), (2, L2)):
                 dense(y, ynew, k1, k3, k4, k5, k6, k7, h, th_, kd, 2)
                 ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
-                                  gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, s, smp, aux, bst, nbst)
+                                  gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
+                                  npc, hint, k2, True, s, smp, aux, bst, nbst)
                 sst[s, 0] = v + th_ * h
                 sst[s, 1] = kd[IQ]
                 sst[s, 2] = kd[IB]
@@ -774,7 +882,8 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             # its error feeds the next round trip and the Runge-Kutta estimate cannot see it
             dense(y, ynew, k1, k3, k4, k5, k6, k7, h, 0.5, kd, 2)
             nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
-                          gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc, hint, k2, True, 4, smp, aux, bst, nbst)
+                          gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
+                          npc, hint, k2, True, 4, smp, aux, bst, nbst)
             st[S_NEVAL] += 3
             gq = np.empty(4)
             sx = np.zeros(4)
@@ -802,10 +911,10 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         else:
             for s in (1, 2):
                 ncs[s] = n0
-                for c in range(5):
+                for c in range(NSMP):
                     for i in range(n0):
                         smp[c, s, i] = smp[c, 0, i]
-                for c in range(4):
+                for c in range(NAUX):
                     aux[s, c] = aux[0, c]
                 sst[s, 0] = v
                 sst[s, 1] = y[IQ]
@@ -820,7 +929,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         nn = max(max(ncs[0], ncs[1]), max(ncs[2], ncs[3]))
         for s in range(4):
             for i in range(ncs[s], nn):
-                for c in range(5):
+                for c in range(NSMP):
                     smp[c, s, i] = 0.0
         keep = 0
         for i in range(nn):
@@ -848,13 +957,29 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                         pc_W[npc, i, s] = smp[2, s, i]
                 else:
                     e_drop += e
+            if keep > 0:
+                for s in range(4):
+                    pc_lo[npc, s] = smp[5, s, keep - 1]
+                    pc_hi[npc, s] = smp[6, s, keep - 1]
+            if mcap > 0 and keep > mcap:
+                pc_n[npc] = lump_tail(npc, keep, mcap, sst, ctrl[2, ci], ctrl[3, ci], par, sk, sp, stab, gk, gp,
+                                      gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi, st)
+            nt = pc_n[npc]
+            pc_tl[npc] = 0
+            if nt > 0:
+                for s in range(4):
+                    if pc_lo[npc, s] < pc_W[npc, nt - 1, s] or pc_hi[npc, s] > pc_W[npc, nt - 1, s]:
+                        pc_tl[npc] = 1
         else:
             pc_n[npc] = 0
+            pc_tl[npc] = 0
         pc_cum[npc] = (pc_cum[npc - 1] + pc_E[npc - 1]) if npc > 0 else 0.0
         pc_E[npc] = e_keep
         st[S_DROP] += e_drop
         if h > 0.0:
             st[S_NPC] = npc + 1
+        if h > 0.0:
+            st[S_MERR] += 0.5 * h * (aux[0, 4] + aux[3, 4])
         # ---- thermal at the samples ----
         if par[P_THERM] > 0.5:
             for s in range(4):
@@ -899,12 +1024,12 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         if disc:
             ci2 = control_index(v_end, 1, ctrl[0], nctrl)
             nl = ncs[3]
-            for c in range(5):
+            for c in range(NSMP):
                 for i in range(nl):
                     smp[c, 2, i] = smp[c, 3, i]  # keep the left limits for the alive check
             npc2 = int(st[S_NPC])
             nr = evaluate(v_end, y[IQ], y[IB], 1, ci2, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, npc2, hint, k1, True, 0, smp, aux, bst, 0)
+                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc2, hint, k1, True, 0, smp, aux, bst, 0)
             st[S_NEVAL] += 1
             st[S_NCOMP0] = nr
             g_img = v_end + 2.0 * y[IQ] / C
@@ -913,6 +1038,8 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             head = int(st[S_FRHEAD])
             while head < int(st[S_NFR]) and fr_g[head] <= v_end + 1e-12 * max(1.0, abs(v_end)):
                 jl = fr_j[head]
+                if jl > mcap > 0 and st[S_NMERGE] > 0:
+                    jl = mcap  # a component born since then was lumped into the tail
                 jlos = jl if jlos < 0 else min(jlos, jl)
                 head += 1
             st[S_FRHEAD] = head
@@ -929,16 +1056,18 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     if smp[3, 0, i] > 0.0:
                         alive = True
                 if alive:
-                    insert_front(g_img, jlos + 1, fr_g, fr_j, st)
+                    jn = jlos + 1
+                    if st[S_NMERGE] > 0:
+                        # light reflected by the tail (or lumped into it) comes back as the tail
+                        jn = min(jn, mcap)
+                    insert_front(g_img, jn, fr_g, fr_j, st)
         else:
             nr = ncs[3]
-            for c in range(5):
+            for c in range(NSMP):
                 for i in range(nr):
                     smp[c, 0, i] = smp[c, 3, i]
-            aux[0, 0] = aux[3, 0]
-            aux[0, 1] = aux[3, 1]
-            aux[0, 2] = aux[3, 2]
-            aux[0, 3] = aux[3, 3]
+            for c in range(NAUX):
+                aux[0, c] = aux[3, c]
             st[S_NCOMP0] = nr
         st[S_FSAL] = 1.0
         # ---- record ----

@@ -12,8 +12,9 @@ from mdep_env.physics.budget import check_budget, estimate_work
 from mdep_env.physics.cavity import Simulator
 from mdep_env.scenario import ScenarioError, load_scenario
 
+# without the lumped tail (solver.merge_after = 0): every component is integrated on its own
 NO_DEATH = {"laser.power_W": 1e9, "sail.mass_kg": 10.0, "launch.q0_m": 1e5, "ground_mirror.fill_factor": 0.999,
-            "ground_mirror.cutoff_ratio": 0.05}
+            "ground_mirror.cutoff_ratio": 0.05, "solver.merge_after": 0}
 
 
 @pytest.mark.parametrize("ov, knob", [

@@ -1,0 +1,95 @@
+"""The lumped tail: old components that no mirror tells apart are integrated as one (issue 13).
+
+Where none of the light ever leaves the cavity the live components grow by one per round trip and
+the work like the square of the round trips. Components that both mirrors and the capture
+fractions treat alike within rtol gain the same factors every round trip, so their sum (power)
+and power-weighted mean frequency carry them: the run must be the unlumped one to rounding, the
+ledger must close, and where lumped members straddle a mirror edge the error must stay within
+the bound the solver reports.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from mdep_env.physics.budget import estimate_work
+from mdep_env.physics.cavity import Simulator, simulate
+from mdep_env.scenario import ScenarioError, load_scenario
+
+NO_DEATH = {"laser.power_W": 1e9, "sail.mass_kg": 10.0, "launch.q0_m": 1e5, "ground_mirror.fill_factor": 0.999,
+            "ground_mirror.cutoff_ratio": 0.05, "launch.t_final_s": 0.25}
+
+
+def _run(ov):
+    return simulate("seed", ov, record=None)
+
+
+def test_lumping_indistinguishable_components_changes_nothing_but_the_cost():
+    """Perfect sail, flat M_DE above the cut-off, capture fractions of 1: lumping is exact."""
+    full = _run({**NO_DEATH, "solver.merge_after": 0})
+    lumped = _run({**NO_DEATH, "solver.merge_after": 16})
+    assert full.final.components_alive > 300 and full.components_merged == 0
+    assert lumped.final.components_alive <= 17
+    assert lumped.components_merged >= full.final.components_alive - 17
+    assert lumped.delta_v_over_c == pytest.approx(full.delta_v_over_c, rel=1e-12)
+    assert lumped.merge_error_bound_J == 0.0
+    assert abs(lumped.ledger.relative_residual) < 1e-11
+    # the energy in flight is the same sum, split differently
+    for name in ("kinetic_J", "ground_lost_J", "in_flight_up_J", "in_flight_down_J", "dropped_J"):
+        a, b = getattr(full.ledger, name), getattr(lumped.ledger, name)
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-9 * full.ledger.emitted_J), name
+    # one step per front as before; each evaluates 17 components instead of up to 376
+    assert lumped.n_steps == full.n_steps
+
+
+def test_lumping_is_refused_where_a_mirror_tells_components_apart():
+    """A tabulated sail (M_S1, slope ~0.07 per omega_L near omega_L): no merge, the same run to the bit."""
+    ov = {"sail.mirror": "M_S1", "launch.t_final_s": 100.0}
+    full = _run({**ov, "solver.merge_after": 0})
+    lumped = _run({**ov, "solver.merge_after": 2})
+    assert full.final.components_created > 2
+    assert lumped.components_merged == 0
+    assert lumped.delta_v_over_c == full.delta_v_over_c
+    assert lumped.n_steps == full.n_steps
+
+
+@pytest.mark.parametrize("merge_after", [40, 16])
+def test_straddling_error_is_within_the_reported_bound(merge_after):
+    """Seed protocol: components die at the cut-off, so a lumped tail straddles it for a while.
+
+    The energy it misplaces (light the cut-off should have removed, or kept) moves between the
+    ground losses and the sail; both differences from the unlumped run must be within the bound,
+    and the ledger still closes (lumping moves energy, never creates it).
+    """
+    full = _run({"solver.merge_after": 0})
+    lumped = _run({"solver.merge_after": merge_after})
+    assert lumped.components_merged > 0 and lumped.merge_error_bound_J > 0.0
+    bound = lumped.merge_error_bound_J
+    for name in ("kinetic_J", "ground_lost_J"):
+        assert abs(getattr(lumped.ledger, name) - getattr(full.ledger, name)) <= bound, name
+    assert abs(lumped.ledger.relative_residual) < 1e-9
+
+
+def test_default_leaves_the_seed_protocol_untouched():
+    r = _run({})
+    assert r.components_merged == 0 and r.merge_error_bound_J == 0.0
+    assert r.final.components_created < load_scenario("seed").solver.merge_after
+
+
+def test_budget_counts_the_tail_and_the_long_no_death_launch_fits():
+    """The estimate caps the live components at merge_after + 1 where lumping is expected: linear growth."""
+    s10 = load_scenario("seed", {**NO_DEATH, "launch.t_final_s": 10.0})
+    s1 = load_scenario("seed", {**NO_DEATH, "launch.t_final_s": 1.0})
+    e10, e1 = estimate_work(s10), estimate_work(s1)
+    assert e10.live_components_max == s10.solver.merge_after + 1
+    assert e10.work <= s10.solver.max_work
+    assert e10.work / e1.work < 12  # ~10 x the round trips (was ~100 x without the tail)
+    # a frequency-dependent sail: no lumping assumed, the 10 s launch is refused as before
+    with pytest.raises(ScenarioError, match="solver.max_work"):
+        Simulator(s10.replace({"sail.mirror": "M_S1"}), record=None)
+
+
+@pytest.mark.parametrize("value, words", [(2.5, "whole number"), (-1, "out of range"), (1e6, "out of range")])
+def test_merge_after_is_validated(value, words):
+    with pytest.raises(ScenarioError, match=rf"solver\.merge_after = .*{words}.*allowed \[0, 100000\]"):
+        load_scenario("seed", {"solver.merge_after": value})
