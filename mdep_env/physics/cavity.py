@@ -324,6 +324,7 @@ class Simulator:
         par[K.P_P0] = s.laser.power_W
         par[K.P_THERM] = 1.0 if thermal is not None else 0.0
         par[K.P_MERGE] = float(s.solver.merge_after)
+        par[K.P_TF] = s.launch.t_final_s
         self._par = par
         t0 = time.perf_counter()
         self.reset()

@@ -60,7 +60,8 @@ P_DOPP = 12  # 1: Doppler shift in the recursion
 P_P0 = 13  # maximum laser power, W
 P_THERM = 14  # 1: thermal table present
 P_MERGE = 15  # components beyond this many may be lumped into one tail (0: never)
-NPAR = 16
+P_TF = 16  # the launch's final sail time, s (the lumping's look-ahead)
+NPAR = 17
 
 # Integrator scalars -------------------------------------------------------
 S_V = 0  # current ground time v, s
@@ -519,6 +520,14 @@ def insert_front(g, jlo, fr_g, fr_j, st):
 
 
 @numba.njit(cache=True)
+def tail_index(pc_n, pc_tl, npc):
+    """The component index at the sail of the lumped tail in the newest piece (a large number if none)."""
+    if npc > 0 and pc_tl[npc - 1] == 1:
+        return pc_n[npc - 1]
+    return 1 << 40
+
+
+@numba.njit(cache=True)
 def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi,
               st):
     """Lump the newest slots of piece ``npc`` (``n`` of them) into one tail, down to ``mcap`` slots.
@@ -526,11 +535,16 @@ def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, g
     Slot ``n - 1`` (the oldest light, possibly a tail already, its lowest member's frequency in
     ``pc_lo[npc]``, its highest in ``pc_hi[npc]``) absorbs slot ``n - 2`` while there are more than
     ``mcap`` and the newcomer is alike (:func:`responses_alike`, tolerance rtol, at each of the four
-    samples) to both the tail's mean frequency and its lowest member: powers add (so the ledger's sums are unchanged), the
-    frequency becomes the power-weighted mean. Returns the slots left.
+    samples) to the tail's mean frequency, to its lowest member, and to where that member will be
+    after the round trips it can still make (to the launch's end, or until a power loss of ``b``
+    per trip takes it below ``power_tol``): a tail never forms from members that will meet an edge
+    (the cut-off, a band edge) while they matter. Powers add (so the ledger's sums are unchanged),
+    the frequency becomes the power-weighted mean. Returns the slots left.
     """
     tol = par[P_RTOL]
     scut = max(scut_ratio, 1e-300)
+    b = par[P_B]
+    dopp = par[P_DOPP] > 0.5
     while n > mcap:
         i = n - 2
         t = n - 1
@@ -540,10 +554,19 @@ def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, g
                 continue
             sD = math.sqrt((1.0 - sst[s, 2]) / (1.0 + sst[s, 2]))
             wi = pc_W[npc, i, s]
+            wlo = min(pc_lo[npc, s], wi)
+            if dopp:
+                q = sst[s, 1]
+                trips = max(par[P_TF] - (sst[s, 0] + q / C), 0.0) * C / (2.0 * q)
+                x = min(pc_X[npc, i, s], pc_X[npc, t, s])
+                if b < 1.0 and x > par[P_PTOL] > 0.0:
+                    trips = min(trips, math.log(par[P_PTOL] / x) / math.log(b))
+                wlo *= math.exp(trips * math.log(sD * sD))
             if not (responses_alike(wi, pc_W[npc, t, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk, gp,
                                     gtab, tol)
                     and responses_alike(wi, pc_lo[npc, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk,
-                                        gp, gtab, tol)):
+                                        gp, gtab, tol)
+                    and responses_alike(wi, wlo, sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk, gp, gtab, tol)):
                 return n
         for s in range(4):
             xi = pc_X[npc, i, s]
@@ -1037,9 +1060,8 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             jlos = -1
             head = int(st[S_FRHEAD])
             while head < int(st[S_NFR]) and fr_g[head] <= v_end + 1e-12 * max(1.0, abs(v_end)):
-                jl = fr_j[head]
-                if jl > mcap > 0 and st[S_NMERGE] > 0:
-                    jl = mcap  # a component born since then was lumped into the tail
+                # a component born since the front was stored may have been lumped into the tail
+                jl = min(fr_j[head], tail_index(pc_n, pc_tl, npc2))
                 jlos = jl if jlos < 0 else min(jlos, jl)
                 head += 1
             st[S_FRHEAD] = head
@@ -1056,11 +1078,8 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     if smp[3, 0, i] > 0.0:
                         alive = True
                 if alive:
-                    jn = jlos + 1
-                    if st[S_NMERGE] > 0:
-                        # light reflected by the tail (or lumped into it) comes back as the tail
-                        jn = min(jn, mcap)
-                    insert_front(g_img, jn, fr_g, fr_j, st)
+                    # light reflected by the tail (or lumped into it) comes back as the tail
+                    insert_front(g_img, min(jlos + 1, tail_index(pc_n, pc_tl, npc2)), fr_g, fr_j, st)
         else:
             nr = ncs[3]
             for c in range(NSMP):

@@ -54,15 +54,26 @@ def test_lumping_is_refused_where_a_mirror_tells_components_apart():
 
 
 @pytest.mark.parametrize("merge_after", [40, 16])
-def test_straddling_error_is_within_the_reported_bound(merge_after):
-    """Seed protocol: components die at the cut-off, so a lumped tail straddles it for a while.
+def test_no_tail_forms_from_components_that_will_meet_the_cut_off(merge_after):
+    """Seed protocol: every component dies at the cut-off within the launch (60 ever live), so the
+    look-ahead refuses every lump: the same run to the bit."""
+    full = _run({"solver.merge_after": 0})
+    lumped = _run({"solver.merge_after": merge_after})
+    assert full.final.components_created > merge_after
+    assert lumped.components_merged == 0
+    assert lumped.delta_v_over_c == full.delta_v_over_c and lumped.n_steps == full.n_steps
 
-    The energy it misplaces (light the cut-off should have removed, or kept) moves between the
+
+def test_straddling_error_is_within_the_reported_bound():
+    """Seed protocol, tail after 4 components: the few lumps the look-ahead lets through early (at
+    beta ~ 0 the cut-off is out of reach) straddle the cut-off later.
+
+    The energy the tail misplaces (light the cut-off should have removed, or kept) moves between the
     ground losses and the sail; both differences from the unlumped run must be within the bound,
     and the ledger still closes (lumping moves energy, never creates it).
     """
     full = _run({"solver.merge_after": 0})
-    lumped = _run({"solver.merge_after": merge_after})
+    lumped = _run({"solver.merge_after": 4})
     assert lumped.components_merged > 0 and lumped.merge_error_bound_J > 0.0
     bound = lumped.merge_error_bound_J
     for name in ("kinetic_J", "ground_lost_J"):
