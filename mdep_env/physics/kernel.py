@@ -246,7 +246,8 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     with ``want``, ``smp[:, slot, i]`` = [power reflected to the ground plane X (W),
     power on M_DE Y (W), lab frequency after reflection (rad/s), beam power at the
     sail P (W), sail-frame frequency (rad/s), lowest and highest member's lab frequency after
-    reflection (rad/s; the frequency itself unless i is a lumped tail)] of component i. The
+    reflection (rad/s; the frequency itself unless i is a lumped tail; written for the newest
+    component only)] of component i. The
     newest history slot of a piece with ``pc_tl`` set is a lumped tail whose lowest and highest
     members' frequencies are ``pc_lo`` and ``pc_hi``. Returns the number of components at the sail (live or not).
     """
@@ -292,6 +293,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     scut = max(ctrl[2, cig], 1e-300)
 
     force_sum = 0.0
+    X = 0.0
     arr = 0.0
     spill = 0.0
     absr = 0.0
@@ -315,19 +317,9 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
                 X = 0.0
             if Y < 0.0:
                 Y = 0.0
-            rg = mirror_ra(gk, gp, gtab, W * wshift / scut)[0]
-            U = b * rg * Y
+            U = b * mirror_ra(gk, gp, gtab, W * wshift / scut)[0] * Y
             glost += X - U
             gdep += U
-            if i == n_hist and pc_tl[j] == 1 and X > 0.0:
-                # a lumped tail: its members span [Wlo, Whi]; where a mirror or a capture fraction
-                # tells its lowest or highest member from its mean, the members on the far side are
-                # misplaced (at most the whole tail's power)
-                Wlo = wts[0] * pc_lo[j, 0] + wts[1] * pc_lo[j, 1] + wts[2] * pc_lo[j, 2] + wts[3] * pc_lo[j, 3]
-                Whi = wts[0] * pc_hi[j, 0] + wts[1] * pc_hi[j, 1] + wts[2] * pc_hi[j, 2] + wts[3] * pc_hi[j, 3]
-                if not (responses_alike(Wlo, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)
-                        and responses_alike(Whi, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)):
-                    straddle += X
         P = U * f_up(mode, q, W, ds, dde, phi, focus) if U > 0.0 else 0.0
         ws = sD * W
         if P > 0.0:
@@ -354,14 +346,22 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
             smp[2, slot, i] = Wn
             smp[3, slot, i] = P
             smp[4, slot, i] = ws
-            if i == n_hist and i > 0 and pc_tl[j] == 1:
-                Wlo = wts[0] * pc_lo[j, 0] + wts[1] * pc_lo[j, 1] + wts[2] * pc_lo[j, 2] + wts[3] * pc_lo[j, 3]
-                Whi = wts[0] * pc_hi[j, 0] + wts[1] * pc_hi[j, 1] + wts[2] * pc_hi[j, 2] + wts[3] * pc_hi[j, 3]
-                smp[5, slot, i] = D * Wlo if dopp else Wlo
-                smp[6, slot, i] = D * Whi if dopp else Whi
-            else:
-                smp[5, slot, i] = Wn
-                smp[6, slot, i] = Wn
+    if n_hist > 0 and pc_tl[j] == 1:
+        # the newest history slot is a lumped tail: its members span [Wlo, Whi]; where a mirror or a
+        # capture fraction tells its lowest or highest member from its mean, the members on the far
+        # side are misplaced (at most the whole tail's power). X, W are the tail's (the loop's last).
+        Wlo = wts[0] * pc_lo[j, 0] + wts[1] * pc_lo[j, 1] + wts[2] * pc_lo[j, 2] + wts[3] * pc_lo[j, 3]
+        Whi = wts[0] * pc_hi[j, 0] + wts[1] * pc_hi[j, 1] + wts[2] * pc_hi[j, 2] + wts[3] * pc_hi[j, 3]
+        if X > 0.0 and not (
+                responses_alike(Wlo, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)
+                and responses_alike(Whi, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)):
+            straddle = X
+        if want:
+            smp[5, slot, n_hist] = D * Wlo if dopp else Wlo
+            smp[6, slot, n_hist] = D * Whi if dopp else Whi
+    elif want:
+        smp[5, slot, n_hist] = smp[2, slot, n_hist]
+        smp[6, slot, n_hist] = smp[2, slot, n_hist]
     force = D / C * force_sum
     dy[IQ] = C * beta * inv1mb
     dy[IB] = (1.0 - beta * beta) ** 1.5 * force / (par[P_M] * C) * inv1mb
@@ -982,8 +982,10 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     e_drop += e
             if keep > 0:
                 for s in range(4):
-                    pc_lo[npc, s] = smp[5, s, keep - 1]
-                    pc_hi[npc, s] = smp[6, s, keep - 1]
+                    # (channels 5 and 6 are written for the newest component of each sample only)
+                    last = keep - 1 == ncs[s] - 1
+                    pc_lo[npc, s] = smp[5, s, keep - 1] if last else smp[2, s, keep - 1]
+                    pc_hi[npc, s] = smp[6, s, keep - 1] if last else smp[2, s, keep - 1]
             if mcap > 0 and keep > mcap:
                 pc_n[npc] = lump_tail(npc, keep, mcap, sst, ctrl[2, ci], ctrl[3, ci], par, sk, sp, stab, gk, gp,
                                       gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi, st)
