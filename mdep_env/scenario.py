@@ -165,7 +165,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "launch": {"q0_m": 3.5e7, "t_final_s": 500.0, "power_fraction": 1.0, "focus_ratio": 1.0},
     "model": {"convention": "einstein", "delay": "exact", "diffraction": "gaussian", "recursion_doppler": True},
     "solver": {"rtol": 1e-10, "power_tol": 1e-12, "max_step_s": 1e9, "max_work": 2e7, "max_memory_MB": 1000.0,
-               "merge_after": 256},
+               "merge_after": 64},
 }
 
 

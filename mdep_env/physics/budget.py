@@ -31,6 +31,7 @@ import numpy as np
 
 from mdep_env.physics import closed_form as cf
 from mdep_env.physics.constants import C_M_S
+from mdep_env.physics.kernel import LUMP_PAYS
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
 from mdep_env.scenario import Scenario, ScenarioError
 
@@ -108,16 +109,32 @@ def piecewise_constant(m: Mirror) -> bool:
 CAPTURE_Q_MARGIN = 10.0  # the DEP motion is a lower bound of the distance: test the capture this much farther
 
 
-def tail_lumping_expected(s: Scenario, q_max_m: float, sail_flat: bool | None = None) -> bool:
+def tail_lumping_expected(s: Scenario, q_max_m: float, beta_max: float, round_trips: float,
+                          sail_flat: bool | None = None) -> bool:
     """Whether the integrator will lump old components into a tail (``solver.merge_after``).
 
     It lumps components that neither mirror nor the capture fractions tell apart within rtol
     (:func:`mdep_env.physics.kernel.responses_alike`): expected when both mirrors are constant
     between their edges and the capture fractions are 1 to within rtol at every frequency above
-    the cut-off out to ``CAPTURE_Q_MARGIN x q_max_m``.
+    the cut-off out to ``CAPTURE_Q_MARGIN x q_max_m``, when the fill factor lets a component's
+    power outlive ``merge_after`` round trips ``LUMP_PAYS`` times over, and when no component reaches
+    the cut-off (or a band sail's lower edge) within the launch's ``round_trips`` at ``beta_max``
+    (the kernel's look-ahead).
     """
     if s.solver.merge_after <= 0:
         return False
+    r_trip = s.ground_mirror.fill_factor if s.ground_mirror.mirror != "none" else 0.0
+    life = math.inf
+    if s.solver.power_tol > 0.0 and r_trip < 1.0:
+        life = math.log(s.solver.power_tol) / math.log(max(r_trip, 1e-300))
+        if life < LUMP_PAYS * s.solver.merge_after:
+            return False
+    if s.model.recursion_doppler and beta_max > 0.0:
+        cut = s.ground_mirror.cutoff_ratio if s.ground_mirror.mirror == "highpass" else 0.0
+        if s.sail.mirror == "band":
+            cut = max(cut, s.sail.band_lo_ratio)
+        if 0.0 < cut < 1.0 and math.log(1.0 / cut) / (2.0 * beta_max) < min(round_trips, life):
+            return False
     if sail_flat is None:
         sail_flat = s.sail.mirror in ("perfect", "constant", "band")
     if not sail_flat or s.ground_mirror.mirror not in ("highpass", "constant", "none"):
@@ -166,7 +183,7 @@ def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: f
     n_trips = float(trips[-1])
     life = _lifetime_round_trips(s, beta, sail_reflectance)
     live = np.minimum(trips + 1.0, life)
-    if tail_lumping_expected(s, float(np.max(q)), sail_flat):
+    if tail_lumping_expected(s, float(np.max(q)), float(np.max(beta)), n_trips, sail_flat):
         # old components that no mirror tells apart are lumped into one tail (docs/solver.md)
         live = np.minimum(live, s.solver.merge_after + 1.0)
     # steps: the fronts (a few per round trip), the step-size cap, and the smooth floor

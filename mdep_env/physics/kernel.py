@@ -116,6 +116,7 @@ GROW_MAX = 2.0
 SHRINK_MIN = 0.2
 PI_BETA = 0.08  # Gustafsson / Hairer PI controller: h *= SAFETY err^-(0.2 - 0.75 beta) err_prev^beta
 REJ_EXP = 0.5
+LUMP_PAYS = 4.0  # lump only components whose power outlives merge_after round trips this many times over
 SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % of it (smaller: the grid never coarsens)
 
 EPS_SIDE = 1e-11  # one-sided limits: a relative frequency offset beyond the dense-output error
@@ -538,8 +539,11 @@ def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, g
     samples) to the tail's mean frequency, to its lowest member, and to where that member will be
     after the round trips it can still make (to the launch's end, or until a power loss of ``b``
     per trip takes it below ``power_tol``): a tail never forms from members that will meet an edge
-    (the cut-off, a band edge) while they matter. Powers add (so the ledger's sums are unchanged),
-    the frequency becomes the power-weighted mean. Returns the slots left.
+    (the cut-off, a band edge) while they matter. Where a loss of ``b`` per trip ends the newcomer
+    within ``LUMP_PAYS x mcap`` round trips, the live components stay few anyway and nothing is
+    lumped: a front that reaches a tail comes back on it every round trip while the tail lives, so
+    lumping short-lived components costs more steps than it saves. Powers add (so the ledger's sums
+    are unchanged), the frequency becomes the power-weighted mean. Returns the slots left.
     """
     tol = par[P_RTOL]
     scut = max(scut_ratio, 1e-300)
@@ -555,12 +559,14 @@ def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, g
             sD = math.sqrt((1.0 - sst[s, 2]) / (1.0 + sst[s, 2]))
             wi = pc_W[npc, i, s]
             wlo = min(pc_lo[npc, s], wi)
+            life = math.inf  # round trips before a loss of b per trip takes the newcomer below power_tol
+            if b < 1.0 and par[P_PTOL] > 0.0:
+                life = max(math.log(par[P_PTOL] / pc_X[npc, i, s]) / math.log(b), 0.0)
+            if life < LUMP_PAYS * mcap:
+                return n
             if dopp:
                 q = sst[s, 1]
-                trips = max(par[P_TF] - (sst[s, 0] + q / C), 0.0) * C / (2.0 * q)
-                x = min(pc_X[npc, i, s], pc_X[npc, t, s])
-                if b < 1.0 and x > par[P_PTOL] > 0.0:
-                    trips = min(trips, math.log(par[P_PTOL] / x) / math.log(b))
+                trips = min(max(par[P_TF] - (sst[s, 0] + q / C), 0.0) * C / (2.0 * q), life)
                 wlo *= math.exp(trips * math.log(sD * sD))
             if not (responses_alike(wi, pc_W[npc, t, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk, gp,
                                     gtab, tol)

@@ -81,6 +81,17 @@ def test_straddling_error_is_within_the_reported_bound():
     assert abs(lumped.ledger.relative_residual) < 1e-9
 
 
+def test_short_lived_components_are_not_lumped():
+    """q0 = 3.5e6 m: 167 components, more than merge_after, but a fill factor of 0.9 ends each within
+    ~180 round trips (< 4 x 64): lumping would cost more than it saves, so nothing is lumped."""
+    ov = {"launch.q0_m": 3.5e6, "launch.t_final_s": 100.0}
+    full = _run({**ov, "solver.merge_after": 0})
+    lumped = _run({**ov, "solver.merge_after": 64})
+    assert full.final.components_created > 64
+    assert lumped.components_merged == 0
+    assert lumped.delta_v_over_c == full.delta_v_over_c and lumped.n_steps == full.n_steps
+
+
 def test_default_leaves_the_seed_protocol_untouched():
     r = _run({})
     assert r.components_merged == 0 and r.merge_error_bound_J == 0.0
