@@ -18,7 +18,7 @@ import numpy as np
 from agents.controllers.ground import GroundPolicy, GroundView
 from mdep_env.yaml_input import load_yaml_file
 
-__all__ = ["LearnedPolicy", "SafetyMarginReward"]
+__all__ = ["FrameHistory", "LearnedPolicy", "SafetyMarginReward", "frame_stack_of"]
 
 
 class SafetyMarginReward(gym.Wrapper):
@@ -73,15 +73,50 @@ class SafetyMarginReward(gym.Wrapper):
         return obs, float(reward), terminated, truncated, info
 
 
-def _frame_stack(config: dict[str, Any]) -> int:
+def frame_stack_of(config: dict[str, Any]) -> tuple[int, str]:
+    """The ``FrameStackObservation`` of a run's config: (stack size, padding type); (1, "reset") without one."""
     key = next((k for k in config if k != "agents"), None)
     w = (config.get(key) or {}).get("env_wrapper") if key else None
     for item in w or []:
         if isinstance(item, dict):
             ((name, kw),) = item.items()
             if name.rsplit(".", 1)[-1] == "FrameStackObservation":
-                return int((kw or {}).get("stack_size", 1))
-    return 1
+                kw = kw or {}
+                return int(kw.get("stack_size", 1)), str(kw.get("padding_type", "reset"))
+    return 1, "reset"
+
+
+class FrameHistory:
+    """The stacked observation ``gymnasium.wrappers.FrameStackObservation`` would give, built at run time.
+
+    The wrapper pads the frames before the first with copies of the reset observation
+    (``padding_type="reset"``, its default) or with zeros (``"zero"``); other paddings are refused.
+    """
+
+    PADDINGS = ("reset", "zero")
+
+    def __init__(self, stack_size: int, padding_type: str = "reset") -> None:
+        if stack_size < 1 or padding_type not in self.PADDINGS:
+            raise ValueError(
+                f"frame stack: stack_size >= 1 and padding_type in {self.PADDINGS} (got {stack_size}, {padding_type!r})"
+            )
+        self.stack_size, self.padding_type = int(stack_size), padding_type
+        self._frames: deque = deque(maxlen=self.stack_size)
+
+    def reset(self) -> None:
+        self._frames.clear()
+
+    def push(self, obs: np.ndarray) -> np.ndarray:
+        """Add this decision's observation; the stack (oldest first), or ``obs`` itself without stacking."""
+        o = np.asarray(obs, dtype=np.float32)
+        if self.stack_size == 1:
+            return o
+        if not self._frames:
+            pad = o if self.padding_type == "reset" else np.zeros_like(o)
+            for _ in range(self.stack_size - 1):
+                self._frames.append(pad.copy())
+        self._frames.append(o)
+        return np.stack(self._frames)
 
 
 class LearnedPolicy(GroundPolicy):
@@ -128,24 +163,18 @@ class LearnedPolicy(GroundPolicy):
                 f"{npz.with_suffix('.pkl')} is a pickle and is not read; if you trust it, convert it once: "
                 f"python -m agents.artifacts convert {npz.with_suffix('.pkl')} {npz}"
             )
-        self.stack = _frame_stack(cfg)
-        self._frames: deque = deque(maxlen=self.stack)
+        self.stack, padding = frame_stack_of(cfg)
+        self._frames = FrameHistory(self.stack, padding)
         self._lstm = None
 
     def reset(self, env=None) -> None:
         super().reset(env)
-        self._frames.clear()
+        self._frames.reset()
         self._lstm = None
         self._start = True
 
     def act(self, view: GroundView) -> np.ndarray:
-        o = np.asarray(view.obs, dtype=np.float32)
-        if self.stack > 1:
-            if not self._frames:  # FrameStackObservation pads with the first frame's zeros... see below
-                for _ in range(self.stack - 1):
-                    self._frames.append(np.zeros_like(o))
-            self._frames.append(o)
-            o = np.stack(self._frames)
+        o = self._frames.push(view.obs)
         if self.vecnorm is not None:
             o = self.vecnorm.normalize_obs(o[None])[0]
         if self.algo in ("recurrentppo", "recurrent_ppo", "ppo_lstm"):
