@@ -56,7 +56,7 @@ RESERVED_SEEDS: tuple[tuple[str, int, int | None], ...] = (
 )
 """Seed ranges (inclusive; None: no upper end) that training episodes must never use."""
 
-TEACHERS = ("mpc", "exact_model_mpc", "thermostat", "predictive_thermostat")
+TEACHERS = ("mpc", "exact_model_mpc", "blind_safe_exact_mpc", "thermostat", "predictive_thermostat")
 VAR_FLOOR = 1e-4  # observation variance floor: an entry constant in the data (std 0) must not blow up at run time
 MAX_CONFIG_BYTES = 1_000_000
 
@@ -171,10 +171,11 @@ def make_teacher(env_id: str, s: DistillSettings) -> GroundPolicy:
     from agents.controllers.tuning import load_tuned
 
     kw = dict(s.teacher_kwargs)
-    if s.teacher in ("mpc", "exact_model_mpc"):
+    if s.teacher in ("mpc", "exact_model_mpc", "blind_safe_exact_mpc"):
         tuned = load_tuned(env_id).get("mpc") or mpc.tune(env_id)
         best = {k: v for k, v in tuned["best"].items() if k != "safe_delta_v_mean"}
-        cls = mpc.MPC if s.teacher == "mpc" else mpc.ExactModelMPC
+        classes = {"mpc": mpc.MPC, "exact_model_mpc": mpc.ExactModelMPC, "blind_safe_exact_mpc": mpc.BlindSafeExactMPC}
+        cls = classes[s.teacher]
         try:
             return cls(**{**best, **kw})
         except TypeError as exc:

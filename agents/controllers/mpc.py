@@ -31,7 +31,7 @@ from agents.controllers.ground import GroundPolicy, GroundView
 from agents.controllers.thermostat import T_BG_K, _CutoffTracker
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
 
-__all__ = ["MPC", "fork", "tune", "tuned"]
+__all__ = ["MPC", "BlindSafeExactMPC", "ExactModelMPC", "fork", "tune", "tuned"]
 
 SUBSTEPS = 10  # model temperature samples per control interval (for the heating-ratio estimate)
 R_MIN, R_MAX = 0.3, 30.0  # heating ratio against the nominal model: A spans 1e-6..1e-5, the mirrors +-5 %
@@ -212,3 +212,34 @@ class ExactModelMPC(MPC):
 
     def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
         return self.act(view)
+
+
+class BlindSafeExactMPC(ExactModelMPC):
+    """The exact-model MPC, but as hot as the hottest sail of the task until the ground has seen one.
+
+    Privileged (a distillation teacher, :mod:`agents.distill`). Until the first telemetry of the
+    lit sail (seen sail time past one interval and a seen temperature above 100 K, as the MPC's
+    own estimate waits for) its heating ratio is ``A_max / A``, with ``A_max`` the top of the
+    task's absorptance draw: no ground controller can tell a cold sail from a hot one before that,
+    and a student imitating an exact teacher there learns the teacher's average over sails,
+    which overheats the hot ones. From then on the ratio is 1 (the exact episode).
+    """
+
+    name = "blind_safe_exact_mpc"
+
+    def start(self, seed: int, info: dict[str, Any]) -> None:
+        from mdep_env.envs.tasks import TASKS
+
+        super().start(seed, info)
+        draw = (TASKS[self.setup.env_id].randomization or {}).get("absorptance") if self.setup.env_id in TASKS else None
+        span = draw.get("log_uniform") if isinstance(draw, dict) else draw  # {log_uniform: [lo, hi]} or [lo, hi]
+        a_max = float(max(span)) if isinstance(span, (list, tuple)) and span else 0.0
+        a = float((info.get("parameters") or {}).get("absorptance_in_band") or 0.0)
+        self._r_blind = max(1.0, a_max / a) if a > 0.0 and a_max > 0.0 else 1.0
+
+    def controls(self, view: GroundView) -> dict[str, float]:
+        if self._sim is None:
+            self._build(view)
+        seen = view.t_seen_s >= self.setup.control_interval_s - 1e-9 and view.T_seen_K > 100.0
+        self._r = 1.0 if seen else self._r_blind
+        return super().controls(view)

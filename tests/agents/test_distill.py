@@ -155,3 +155,30 @@ def test_bad_distill_configs_are_one_line_errors(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and "selection seeds (1000-1099)" in err
     assert not (tmp_path / "r").exists()
+
+
+def test_blind_safe_teacher_plans_for_the_hottest_sail_until_it_has_seen_one():
+    from agents.controllers.ground import decode, setup_of
+    from agents.controllers.mpc import BlindSafeExactMPC
+
+    task = "MDEP-Identify-v0"
+    env = gym.make(task)
+    obs, info = env.reset(seed=1001)
+    setup = setup_of(env, task)
+    t = BlindSafeExactMPC(target=0.93, margin=1.04)
+    t.reset(setup)
+    t.start(1001, info)
+    a = info["parameters"]["absorptance_in_band"]
+    ratios, seen = [], []
+    commands, t_s = [], 0.0
+    for k in range(8):  # the first light reaches the ground's telemetry after ~30 s here
+        view = decode(obs, setup, t_s, k, list(commands))
+        act = t.act_privileged(view, info)
+        ratios.append(t._r)
+        seen.append(view.T_seen_K > 100.0 and view.t_seen_s >= setup.control_interval_s)
+        commands.append((t_s, setup.to_controls(np.asarray(act, dtype=np.float64))))
+        obs, _, _, _, info = env.step(act)
+        t_s = float(info["t_s"])
+    assert not seen[0] and seen[-1], "the ground sees the lit sail within the first round trip"
+    for r, s in zip(ratios, seen, strict=True):
+        assert r == pytest.approx(1.0 if s else 1.0e-5 / a)
