@@ -3,8 +3,10 @@
 # A = 1e-5, as no ground controller can tell them apart then) on MDEP-Identify-v0 by DAgger ("learning by cheating": only the teacher is
 # privileged, at training time; the student sees the observation alone). agents.distill; docs/benchmark.md,
 # "Distilled students". Network and input as configs/distill/delayed.yaml (10 stacked observations,
-# zero-padded). Teacher set point 0.93, cut-off margin 4 %. Training launches use seeds 100-999 only.
-#   for s in 0 1 2 3 4; do python -m agents.distill --config configs/distill/identify.yaml --seed $s \
+# zero-padded). Teacher set point 0.9, cut-off margin 4 %, 5 DAgger iterations (at 0.93 and 4 iterations a
+# first student overheated 34 of the 100 selection launches, late in the launch). Training launches use
+# seeds 100-999 only. 3 training seeds (time):
+#   for s in 0 1 2; do python -m agents.distill --config configs/distill/identify.yaml --seed $s \
 #       --out runs_distill/identify/student_of_blind_safe_exact_mpc_identify_s$s; done
 MDEP-Identify-v0:
   n_envs: 1
@@ -19,8 +21,8 @@ agents:
   seed: 0
 distill:
   teacher: blind_safe_exact_mpc
-  teacher_kwargs: {target: 0.93, margin: 1.04}
-  iterations: 4
+  teacher_kwargs: {target: 0.9, margin: 1.04}
+  iterations: 5
   episodes_per_iteration: 24
   beta_decay: 0.5
   episode_seeds: [100, 999]
