@@ -5,7 +5,7 @@
 # Teacher: the tuned MPC with its set point lowered to 0.93 and its cut-off margin raised to 4 % over
 # the Doppler threshold (chosen on selection seeds 1000-1099, docs/benchmark.md).
 #   for s in 0 1 2 3 4; do python -m agents.distill --config configs/distill/delayed.yaml --seed $s \
-#       --out runs_distill/delayed/student_of_mpc_delayed_s$s; done
+#       --out runs/student_of_mpc_delayed_s$s; done
 MDEP-Delayed-v0:
   n_envs: 1
   policy: 'MlpPolicy'

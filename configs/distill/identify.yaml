@@ -7,7 +7,7 @@
 # first student overheated 34 of the 100 selection launches, late in the launch). Training launches use
 # seeds 100-999 only. 3 training seeds (time):
 #   for s in 0 1 2; do python -m agents.distill --config configs/distill/identify.yaml --seed $s \
-#       --out runs_distill/identify/student_of_blind_safe_exact_mpc_identify_s$s; done
+#       --out runs/student_of_blind_safe_exact_mpc_identify_s$s; done
 MDEP-Identify-v0:
   n_envs: 1
   policy: 'MlpPolicy'
