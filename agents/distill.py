@@ -178,7 +178,7 @@ def make_teacher(env_id: str, s: DistillSettings) -> GroundPolicy:
         cls = classes[s.teacher]
         try:
             return cls(**{**best, **kw})
-        except TypeError as exc:
+        except (TypeError, ValueError) as exc:
             raise ConfigError(f"distill.teacher_kwargs {kw}: {exc}") from None
     pol = thermostat.tuned(env_id, s.teacher)
     for k, v in kw.items():
