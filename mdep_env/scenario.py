@@ -140,7 +140,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "max_work": _num("", 1.0, 1e15, doc="refuse a run whose estimated work (steps x live components) exceeds this"),
         "max_memory_MB": _num("MB", 1.0, 1e7, doc="refuse a run whose estimated solver memory exceeds this"),
         "merge_after": _count(0, 100_000, doc="components beyond this many are lumped into one tail where the "
-                              "mirrors cannot tell them apart (within rtol; docs/solver.md); 0: never"),
+                              "mirrors cannot tell them apart (within rtol; docs/solver.md); 0 (default): never"),
     },
 }
 
@@ -165,7 +165,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "launch": {"q0_m": 3.5e7, "t_final_s": 500.0, "power_fraction": 1.0, "focus_ratio": 1.0},
     "model": {"convention": "einstein", "delay": "exact", "diffraction": "gaussian", "recursion_doppler": True},
     "solver": {"rtol": 1e-10, "power_tol": 1e-12, "max_step_s": 1e9, "max_work": 2e7, "max_memory_MB": 1000.0,
-               "merge_after": 64},
+               "merge_after": 0},
 }
 
 

@@ -226,6 +226,8 @@ def check_budget(s: Scenario, record: str | None = "nodes", sail_reflectance: fl
             "(lower ground_mirror.fill_factor, raise ground_mirror.cutoff_ratio or solver.power_tol)"
             + (" / raise solver.max_step_s" if e.steps > 10 * (BASE_STEPS + STEPS_PER_ROUND_TRIP * e.round_trips)
                else "")
+            + (" / set solver.merge_after = 64 to lump long-lived components no mirror tells apart (docs/solver.md)"
+               if s.solver.merge_after == 0 and e.live_components_max > 64 else "")
         )
     if not e.memory_MB <= s.solver.max_memory_MB:
         raise ScenarioError(

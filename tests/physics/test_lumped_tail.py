@@ -18,6 +18,7 @@ from mdep_env.scenario import ScenarioError, load_scenario
 
 NO_DEATH = {"laser.power_W": 1e9, "sail.mass_kg": 10.0, "launch.q0_m": 1e5, "ground_mirror.fill_factor": 0.999,
             "ground_mirror.cutoff_ratio": 0.05, "launch.t_final_s": 0.25}
+LUMPED = {"solver.merge_after": 64}  # lumping is opt-in (off by default)
 
 
 def _run(ov):
@@ -92,16 +93,16 @@ def test_short_lived_components_are_not_lumped():
     assert lumped.delta_v_over_c == full.delta_v_over_c and lumped.n_steps == full.n_steps
 
 
-def test_default_leaves_the_seed_protocol_untouched():
-    r = _run({})
-    assert r.components_merged == 0 and r.merge_error_bound_J == 0.0
-    assert r.final.components_created < load_scenario("seed").solver.merge_after
+def test_lumping_is_off_by_default_and_the_refusal_names_the_knob():
+    assert load_scenario("seed").solver.merge_after == 0
+    with pytest.raises(ScenarioError, match=r"set solver\.merge_after = 64"):
+        Simulator(load_scenario("seed", {**NO_DEATH, "launch.t_final_s": 10.0}), record=None)
 
 
 def test_budget_counts_the_tail_and_the_long_no_death_launch_fits():
     """The estimate caps the live components at merge_after + 1 where lumping is expected: linear growth."""
-    s10 = load_scenario("seed", {**NO_DEATH, "launch.t_final_s": 10.0})
-    s1 = load_scenario("seed", {**NO_DEATH, "launch.t_final_s": 1.0})
+    s10 = load_scenario("seed", {**NO_DEATH, **LUMPED, "launch.t_final_s": 10.0})
+    s1 = load_scenario("seed", {**NO_DEATH, **LUMPED, "launch.t_final_s": 1.0})
     e10, e1 = estimate_work(s10), estimate_work(s1)
     assert e10.live_components_max == s10.solver.merge_after + 1
     assert e10.work <= s10.solver.max_work
