@@ -43,9 +43,8 @@ import numpy as np
 
 from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode, setup_of
 from agents.controllers.learned import FrameHistory, frame_stack_of
-from agents.train_config import ConfigError, load_config, wrapper_spec
+from agents.train_config import ConfigError, load_config, read_config_mapping, wrapper_spec
 from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int, run_command
-from mdep_env.yaml_input import load_yaml_text
 
 __all__ = ["DistillSettings", "TEACHERS", "check_seed_range", "distill", "load_distill_config", "main"]
 
@@ -58,7 +57,6 @@ RESERVED_SEEDS: tuple[tuple[str, int, int | None], ...] = (
 
 TEACHERS = ("mpc", "exact_model_mpc", "blind_safe_exact_mpc", "thermostat", "predictive_thermostat")
 VAR_FLOOR = 1e-4  # observation variance floor: an entry constant in the data (std 0) must not blow up at run time
-MAX_CONFIG_BYTES = 1_000_000
 
 
 def check_seed_range(lo: int, hi: int) -> list[int]:
@@ -143,16 +141,7 @@ class DistillSettings:
 
 def load_distill_config(path: str | Path | dict[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], DistillSettings]:
     """(env id, the env section, agents settings, distill settings) of a distillation config."""
-    if isinstance(path, dict):
-        data, src = copy.deepcopy(path), "config"
-    else:
-        src = str(path)
-        p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"{src}: no such config file")
-        if p.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"{src}: {p.stat().st_size} bytes; a config is at most {MAX_CONFIG_BYTES}")
-        data = load_yaml_text(p.read_text(), src) or {}
+    data, src = read_config_mapping(path)
     if not isinstance(data, dict):
         raise ConfigError(f"{src}: must be a mapping of an env id, agents and distill")
     settings = DistillSettings.from_dict(data.pop("distill", None), src)

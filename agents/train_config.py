@@ -137,6 +137,29 @@ def _check_hp(hp: dict[str, Any], src: str) -> None:
     ppo_kwargs(hp, src)
 
 
+def read_config_mapping(path: str | Path | dict[str, Any]) -> tuple[Any, str]:
+    """(parsed data, its name for messages) of a config file, or a copy of an already parsed dict.
+
+    Raises
+    ------
+    ConfigError
+        On a missing or oversized file, or YAML that does not parse (bounded: alias expansion, depth
+        and duplicate keys, :mod:`mdep_env.yaml_input`).
+    """
+    if isinstance(path, dict):
+        return copy.deepcopy(path), "config"
+    src = str(path)
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{src}: no such config file")
+    if p.stat().st_size > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{src}: {p.stat().st_size} bytes; a training config is at most {MAX_CONFIG_BYTES}")
+    try:
+        return load_yaml_text(p.read_text(), src) or {}, src
+    except YAMLInputError as exc:
+        raise ConfigError(f"not valid YAML: {exc}") from None
+
+
 def load_config(path: str | Path | dict[str, Any], env_id: str | None = None) -> tuple[str, dict[str, Any], dict[str, Any]]:
     """Return (env id, zoo hyper-parameters, agent settings) of a YAML file (or of its parsed dict).
 
@@ -147,19 +170,7 @@ def load_config(path: str | Path | dict[str, Any], env_id: str | None = None) ->
     """
     import mdep_env.envs.registration as reg
 
-    if isinstance(path, dict):
-        data, src = copy.deepcopy(path), "config"
-    else:
-        src = str(path)
-        p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"{src}: no such config file")
-        if p.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"{src}: {p.stat().st_size} bytes; a training config is at most {MAX_CONFIG_BYTES}")
-        try:  # bounded: alias expansion, depth and duplicate keys (mdep_env.yaml_input)
-            data = load_yaml_text(p.read_text(), src) or {}
-        except YAMLInputError as exc:
-            raise ConfigError(f"not valid YAML: {exc}") from None
+    data, src = read_config_mapping(path)
     if not isinstance(data, dict):
         raise ConfigError(f"{src}: must be a mapping of env ids to settings")
     if env_id is None:
