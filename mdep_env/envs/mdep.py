@@ -272,6 +272,12 @@ class MDEPEnv(gym.Env):
             free.remove("focus_ratio")
         if not free:
             raise ScenarioError("env.fixed fixes every control; allowed: at least one free control")
+        moved = [n for n in ("cutoff_ratio", "focus_ratio") if n in free]
+        if s.solver.merge_after > 0 and moved:
+            raise ScenarioError(
+                f"solver.merge_after = {s.solver.merge_after}: a lumped tail needs a fixed cut-off and focus, and "
+                f"this env's actions move {' and '.join(moved)}; allowed 0 here (or fix them with env.fixed)"
+            )
         if fixed_over:
             try:
                 s = s.replace(fixed_over)

@@ -56,6 +56,8 @@ class WorkEstimate:
     work : sum over steps of the live components (the unit of ``solver.max_work``).
     memory_MB : history and node records the solver holds at its peak, MB.
     seconds : expected wall time on one core, s (from the measured cost per component evaluation).
+    tail_lumping : whether old components will be lumped into a tail (:func:`tail_lumping_expected`):
+        the simulator lumps only then, whatever ``solver.merge_after`` says.
     """
 
     round_trips: float
@@ -64,6 +66,7 @@ class WorkEstimate:
     work: float
     memory_MB: float
     seconds: float
+    tail_lumping: bool = False
 
 
 def max_reflectance(m: Mirror) -> float:
@@ -183,7 +186,8 @@ def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: f
     n_trips = float(trips[-1])
     life = _lifetime_round_trips(s, beta, sail_reflectance)
     live = np.minimum(trips + 1.0, life)
-    if tail_lumping_expected(s, float(np.max(q)), float(np.max(beta)), n_trips, sail_flat):
+    lumping = tail_lumping_expected(s, float(np.max(q)), float(np.max(beta)), n_trips, sail_flat)
+    if lumping:
         # old components that no mirror tells apart are lumped into one tail (docs/solver.md)
         live = np.minimum(live, s.solver.merge_after + 1.0)
     # steps: the fronts (a few per round trip), the step-size cap, and the smooth floor
@@ -202,7 +206,7 @@ def estimate_work(s: Scenario, record: str | None = "nodes", sail_reflectance: f
             rec += steps * float(np.max(live)) * 2 * 8 * 2
     seconds = work * EVALS_PER_STEP * NS_PER_COMPONENT_EVAL * 1e-9
     return WorkEstimate(round_trips=n_trips, live_components_max=float(np.max(live)), steps=steps, work=work,
-                        memory_MB=(hist + rec) / 1e6, seconds=seconds)
+                        memory_MB=(hist + rec) / 1e6, seconds=seconds, tail_lumping=lumping)
 
 
 def check_budget(s: Scenario, record: str | None = "nodes", sail_reflectance: float | None = None,

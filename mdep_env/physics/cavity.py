@@ -323,7 +323,12 @@ class Simulator:
         par[K.P_DOPP] = 1.0 if s.model.recursion_doppler else 0.0
         par[K.P_P0] = s.laser.power_W
         par[K.P_THERM] = 1.0 if thermal is not None else 0.0
-        par[K.P_MERGE] = float(s.solver.merge_after)
+        # the kernel lumps only where the scenario says no component meets an edge while it matters:
+        # where light dies at the cut-off (and the cut-off moves with the controls) lumping decisions
+        # flipped with every piece and a step stalled on components appearing inside it
+        #: whether old components are lumped into a tail in this launch (see ``work_estimate``)
+        self.lumping = self.work_estimate.tail_lumping
+        par[K.P_MERGE] = float(s.solver.merge_after) if self.lumping else 0.0
         par[K.P_TF] = s.launch.t_final_s
         self._par = par
         t0 = time.perf_counter()
@@ -400,7 +405,8 @@ class Simulator:
         Raises
         ------
         ValueError
-            For a value out of range, or a ground time before light already in flight.
+            For a value out of range, a ground time before light already in flight, or a cut-off or
+            focus change in a launch with a lumped tail.
         """
         g = self.state.t_s if ground_time_s is None else float(ground_time_s)
         cur = self.controls
@@ -416,6 +422,13 @@ class Simulator:
             new[name] = val
         if new == cur:
             return
+        if self.lumping and (new["cutoff_ratio"] != cur["cutoff_ratio"] or new["focus_ratio"] != cur["focus_ratio"]):
+            raise ValueError(
+                f"cutoff_ratio / focus_ratio: a launch with a lumped tail (solver.merge_after = "
+                f"{self.scenario.solver.merge_after}) keeps the cut-off and the focus of its scenario; allowed "
+                f"cutoff_ratio = {cur['cutoff_ratio']!r}, focus_ratio = {cur['focus_ratio']!r} (set "
+                "solver.merge_after = 0 to move them)"
+            )
         v_now = self._st[K.S_V]
         last_g = self._ctrl[0, self._nctrl - 1]
         if g < v_now - 1e-12 * max(1.0, abs(v_now)) or g < last_g:
@@ -490,6 +503,12 @@ class Simulator:
                 self._rec = np.concatenate([self._rec, np.zeros_like(self._rec)])
                 if level > 1:
                     self._rec_c = np.concatenate([self._rec_c, np.zeros_like(self._rec_c)])
+            elif status == K.ST_STUCK:
+                raise FloatingPointError(
+                    f"integration stalled at ground time {self._st[K.S_V]:.9g} s: more than "
+                    f"{K.ZERO_STEPS_MAX} zero-length steps there (an event the node never clears; please report "
+                    f"the scenario)"
+                )
             else:
                 raise FloatingPointError(
                     f"integration failed at ground time {self._st[K.S_V]:.9g} s "

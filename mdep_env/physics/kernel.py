@@ -93,7 +93,10 @@ S_ERRPREV = 25  # error norm of the previous accepted step
 S_REJFLAG = 26  # 1 if the step now being taken followed a rejection
 S_MERR = 27  # bound on the energy a lumped tail misplaced at a mirror edge, J
 S_NMERGE = 28  # components absorbed into a lumped tail
-NS = 29
+S_LUMPN = 29  # slots the pieces keep after lumping until the next front (0: decide at the next piece; -1: none)
+S_NZERO = 30  # zero-length steps taken in a row at the present node
+NS = 31
+ZERO_STEPS_MAX = 1000  # more zero-length steps than this at one node: the events never clear, fail
 
 # Per-sample channels of smp (see evaluate) and of aux
 NSMP = 7
@@ -105,6 +108,7 @@ ST_GROW_COMPS = 2
 ST_GROW_FRONTS = 3
 ST_GROW_REC = 4
 ST_FAIL = 5
+ST_STUCK = 6
 
 # Step-size control (see docs/solver.md for the measurements behind these choices). The light read
 # from the history is a cubic per piece, continuous but with small slope jumps at piece ends and at
@@ -529,9 +533,18 @@ def tail_index(pc_n, pc_tl, npc):
 
 
 @numba.njit(cache=True)
-def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi,
-              st):
+def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, gtab, pc_X, pc_Y, pc_W,
+              pc_lo, pc_hi, st):
     """Lump the newest slots of piece ``npc`` (``n`` of them) into one tail, down to ``mcap`` slots.
+
+    ``target`` > 0: the decision was taken at the first piece since the last front, and this piece
+    lumps down to ``target`` slots without testing again (a refusal holds likewise: the caller
+    does not call). The pieces between two fronts then have
+    the same slots, so the light read from them never changes its components inside a step; where
+    the tail's members have drifted apart since, the straddling power books into the error bound
+    (``S_MERR``). A decision tested afresh on every piece flipped from piece to piece as the
+    commanded cut-off moved: components then appeared inside a step with no front to stop on, and
+    the step controller stalled there.
 
     Slot ``n - 1`` (the oldest light, possibly a tail already, its lowest member's frequency in
     ``pc_lo[npc]``, its highest in ``pc_hi[npc]``) absorbs slot ``n - 2`` while there are more than
@@ -549,10 +562,10 @@ def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, g
     scut = max(scut_ratio, 1e-300)
     b = par[P_B]
     dopp = par[P_DOPP] > 0.5
-    while n > mcap:
+    while n > (target if target > 0 else mcap):
         i = n - 2
         t = n - 1
-        for s in range(4):
+        for s in range(4 if target == 0 else 0):
             # (a slot without power at a sample has no frequency there to compare)
             if pc_X[npc, i, s] <= 0.0 or pc_X[npc, t, s] <= 0.0:
                 continue
@@ -992,15 +1005,23 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                     last = keep - 1 == ncs[s] - 1
                     pc_lo[npc, s] = smp[5, s, keep - 1] if last else smp[2, s, keep - 1]
                     pc_hi[npc, s] = smp[6, s, keep - 1] if last else smp[2, s, keep - 1]
-            if mcap > 0 and keep > mcap:
-                pc_n[npc] = lump_tail(npc, keep, mcap, sst, ctrl[2, ci], ctrl[3, ci], par, sk, sp, stab, gk, gp,
-                                      gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi, st)
+            target = int(st[S_LUMPN])
+            if mcap > 0 and keep > mcap and target >= 0:
+                pc_n[npc] = lump_tail(npc, keep, mcap, target, sst, ctrl[2, ci], ctrl[3, ci], par, sk, sp, stab,
+                                      gk, gp, gtab, pc_X, pc_Y, pc_W, pc_lo, pc_hi, st)
+                if target == 0:
+                    st[S_LUMPN] = pc_n[npc] if pc_n[npc] < keep else -1
             nt = pc_n[npc]
             pc_tl[npc] = 0
             if nt > 0:
                 for s in range(4):
                     if pc_lo[npc, s] < pc_W[npc, nt - 1, s] or pc_hi[npc, s] > pc_W[npc, nt - 1, s]:
                         pc_tl[npc] = 1
+            if mcap > 0 and target == 0 and npc > 0 and (pc_tl[npc] == 1 or pc_tl[npc - 1] == 1) \
+                    and pc_n[npc] != pc_n[npc - 1]:
+                # the tail changes its slots where this piece starts: where that light returns, a
+                # step must end, as on any front
+                insert_front(pc_g[npc, 0], max(min(pc_n[npc], pc_n[npc - 1]) - 1, 0), fr_g, fr_j, st)
         else:
             pc_n[npc] = 0
             pc_tl[npc] = 0
@@ -1051,8 +1072,12 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         else:
             st[S_H] = max(st[S_H], h * fac) if err < 0.5 else h * fac
         # ---- discontinuity at the new node? ----
+        st[S_NZERO] = st[S_NZERO] + 1.0 if h == 0.0 else 0.0
+        if st[S_NZERO] > ZERO_STEPS_MAX:
+            return ST_STUCK
         disc = stop > 0
         if disc:
+            st[S_LUMPN] = 0.0
             ci2 = control_index(v_end, 1, ctrl[0], nctrl)
             nl = ncs[3]
             for c in range(NSMP):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pytest
 
+from mdep_env.physics import kernel as K
 from mdep_env.physics.budget import estimate_work
 from mdep_env.physics.cavity import Simulator, simulate
 from mdep_env.scenario import ScenarioError, load_scenario
@@ -23,6 +24,16 @@ LUMPED = {"solver.merge_after": 64}  # lumping is opt-in (off by default)
 
 def _run(ov):
     return simulate("seed", ov, record=None)
+
+
+def _run_ungated(ov):
+    """The kernel's lumping on a scenario the simulator would not lump (it lumps only where
+    :func:`mdep_env.physics.budget.tail_lumping_expected` says so): the kernel's own refusals
+    and its error bound are tested here, not the gate."""
+    sim = Simulator(load_scenario("seed", ov), record=None)
+    assert not sim.lumping
+    sim._par[K.P_MERGE] = float(sim.scenario.solver.merge_after)
+    return sim.run()
 
 
 def test_lumping_indistinguishable_components_changes_nothing_but_the_cost():
@@ -47,7 +58,7 @@ def test_lumping_is_refused_where_a_mirror_tells_components_apart():
     """A tabulated sail (M_S1, slope ~0.07 per omega_L near omega_L): no merge, the same run to the bit."""
     ov = {"sail.mirror": "M_S1", "launch.t_final_s": 100.0}
     full = _run({**ov, "solver.merge_after": 0})
-    lumped = _run({**ov, "solver.merge_after": 2})
+    lumped = _run_ungated({**ov, "solver.merge_after": 2})
     assert full.final.components_created > 2
     assert lumped.components_merged == 0
     assert lumped.delta_v_over_c == full.delta_v_over_c
@@ -59,7 +70,7 @@ def test_no_tail_forms_from_components_that_will_meet_the_cut_off(merge_after):
     """Seed protocol: every component dies at the cut-off within the launch (60 ever live), so the
     look-ahead refuses every lump: the same run to the bit."""
     full = _run({"solver.merge_after": 0})
-    lumped = _run({"solver.merge_after": merge_after})
+    lumped = _run_ungated({"solver.merge_after": merge_after})
     assert full.final.components_created > merge_after
     assert lumped.components_merged == 0
     assert lumped.delta_v_over_c == full.delta_v_over_c and lumped.n_steps == full.n_steps
@@ -74,7 +85,7 @@ def test_straddling_error_is_within_the_reported_bound():
     and the ledger still closes (lumping moves energy, never creates it).
     """
     full = _run({"solver.merge_after": 0})
-    lumped = _run({"solver.merge_after": 4})
+    lumped = _run_ungated({"solver.merge_after": 4})
     assert lumped.components_merged > 0 and lumped.merge_error_bound_J > 0.0
     bound = lumped.merge_error_bound_J
     for name in ("kinetic_J", "ground_lost_J"):
@@ -87,7 +98,7 @@ def test_short_lived_components_are_not_lumped():
     ~180 round trips (< 4 x 64): lumping would cost more than it saves, so nothing is lumped."""
     ov = {"launch.q0_m": 3.5e6, "launch.t_final_s": 100.0}
     full = _run({**ov, "solver.merge_after": 0})
-    lumped = _run({**ov, "solver.merge_after": 64})
+    lumped = _run_ungated({**ov, "solver.merge_after": 64})
     assert full.final.components_created > 64
     assert lumped.components_merged == 0
     assert lumped.delta_v_over_c == full.delta_v_over_c and lumped.n_steps == full.n_steps
@@ -116,3 +127,30 @@ def test_budget_counts_the_tail_and_the_long_no_death_launch_fits():
 def test_merge_after_is_validated(value, words):
     with pytest.raises(ScenarioError, match=rf"solver\.merge_after = .*{words}.*allowed \[0, 100000\]"):
         load_scenario("seed", {"solver.merge_after": value})
+
+
+def test_the_simulator_lumps_only_where_the_scenario_expects_it():
+    """The seed protocol (light dies at the cut-off) never lumps, whatever merge_after says; the
+    no-death launch does, and its estimate says so."""
+    seed = Simulator(load_scenario("seed", {"solver.merge_after": 4}), record=None)
+    assert not seed.lumping and not seed.work_estimate.tail_lumping
+    assert seed.run().components_merged == 0
+    nd = Simulator(load_scenario("seed", {**NO_DEATH, **LUMPED}), record=None)
+    assert nd.lumping and nd.work_estimate.tail_lumping
+
+
+def test_a_lumped_launch_keeps_its_cut_off_and_focus():
+    sim = Simulator(load_scenario("seed", {**NO_DEATH, **LUMPED}), record=None)
+    sim.advance_to(0.01)
+    sim.set_controls(power_fraction=0.5)  # power is free: it changes no mirror's response
+    with pytest.raises(ValueError, match=r"cutoff_ratio / focus_ratio: .*solver\.merge_after = 64.*allowed cutoff_ratio"):
+        sim.set_controls(cutoff_ratio=0.2)
+
+
+def test_an_env_whose_actions_move_the_cut_off_refuses_a_lumped_tail():
+    gym = pytest.importorskip("gymnasium")
+    import mdep_env  # noqa: F401  (registers the ids)
+
+    with pytest.raises(ScenarioError, match=r"solver\.merge_after = 64: .*moves? cutoff_ratio.*allowed 0"):
+        gym.make("MDEP-v0", overrides=LUMPED)
+
