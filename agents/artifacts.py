@@ -6,13 +6,16 @@
   ``vecnormalize.pkl`` is a pickle; it is never opened by the loaders (a folder that only has one
   is refused with the conversion command).
 * SB3 model zips (``model.zip``, ``best_model.zip``, checkpoints) hold cloudpickled objects
-  (policy class, spaces, schedules) next to the weights. SB3's ``PPO.load`` unpickles them, so
+  (policy class, spaces, schedules) next to the weights. SB3's ``PPO.load`` (``SAC.load``,
+  ``RecurrentPPO.load``) unpickles them, so
   **a model zip can execute code when loaded and must come from a trusted source**.
-  :func:`load_ppo` instead hands SB3 a rebuilt replacement for every pickled entry
+  :func:`load_model` instead hands SB3 a rebuilt replacement for every pickled entry
   (``custom_objects``, which SB3 uses without unpickling) and SB3 loads the weights with
   ``torch.load(weights_only=True)``; an entry it cannot rebuild is refused. This narrows the
   exposure to torch's restricted weights unpickler; it does not make a hostile zip harmless
   to other tools (``PPO.load``, rl-zoo3), so keep trusting only zips you know.
+* SAC's replay buffer (SB3 pickles it) is an ``.npz`` of plain arrays
+  (:func:`save_replay_buffer`), so that a resumed SAC run continues from the same transitions.
 * A shipped policy folder carries ``SHA256SUMS`` (``sha256sum`` format) over its files;
   :func:`verify_checksums` refuses a folder whose files do not match before anything is loaded.
 """
@@ -33,7 +36,10 @@ __all__ = [
     "ChecksumError",
     "NormalizationStats",
     "UnsafeFileError",
+    "load_model",
     "load_ppo",
+    "load_replay_buffer",
+    "save_replay_buffer",
     "verify_checksums",
     "write_checksums",
 ]
@@ -250,7 +256,10 @@ def verify_checksums(folder: str | Path, required: tuple[str, ...] = ()) -> list
 
 # ---------------------------------------------------------------- SB3 model zips
 
-# data entries of an SB3 PPO zip that SB3 cloudpickles, and how each is rebuilt without unpickling
+# data entries that SB3 cloudpickles and that are rebuilt as None: the rollout state (reset), the
+# episode buffers (restart), and what the algorithm's _setup_model rebuilds from plain fields
+# (lr_schedule from learning_rate; the replay buffer class from the observation space, as SB3's
+# default; action noise, which a config cannot set)
 _RESET_TO_NONE = (
     "_last_obs",
     "_last_episode_starts",
@@ -258,8 +267,9 @@ _RESET_TO_NONE = (
     "ep_info_buffer",
     "ep_success_buffer",
     "rollout_buffer_class",
+    "replay_buffer_class",
     "action_noise",
-    "lr_schedule",  # rebuilt by _setup_model from learning_rate
+    "lr_schedule",
 )
 
 
@@ -294,47 +304,56 @@ def _box_from_json(entry: dict[str, Any], what: str, path: Path):
     return gym.spaces.Box(arr("low"), arr("high"), shape, np.dtype(entry["dtype"]))
 
 
-def load_ppo(
+def load_model(
     path: str | Path,
+    algo: str = "ppo",
     env=None,
     hp: dict[str, Any] | None = None,
     device: str = "cpu",
     **kwargs,
 ):
-    """Load an SB3 PPO zip without unpickling its cloudpickled entries.
+    """Load an SB3 model zip of ``algo`` (``ppo``, ``sac``, ``recurrent_ppo``) without unpickling its entries.
 
     Every ``:serialized:`` entry of the zip's ``data`` is replaced (SB3's ``custom_objects``):
-    the policy class from ``hp["policy"]`` (``MlpPolicy``...), the spaces from ``env`` (or, without an
-    env, rebuilt from the plain fields SB3 writes beside the pickle; Box spaces only), the
-    policy kwargs, learning rate and clip range from ``hp`` (the run's config), and the rollout
-    state (last observation, episode buffers) reset. Weights are read by SB3 with
-    ``torch.load(weights_only=True)``. An entry not in this list is refused.
+    the policy class from ``hp["policy"]`` (``MlpPolicy``, ``MlpLstmPolicy``...), the spaces from
+    ``env`` (or, without an env, rebuilt from the plain fields SB3 writes beside the pickle; Box
+    spaces only), the policy kwargs, schedules (``learning_rate``, ``clip_range``,
+    ``clip_range_vf``) and SAC's ``train_freq`` from ``hp`` (the run's config), and the rollout
+    state, episode buffers, action noise and buffer classes reset (SB3's ``_setup_model`` rebuilds
+    them). Weights and optimiser states are read by SB3 with ``torch.load(weights_only=True)``.
+    An entry not in this list is refused.
 
     Warning
     -------
-    An SB3 model zip is a pickle container: SB3's own ``PPO.load`` (and rl-zoo3) execute code from
-    it. Load only model zips and checkpoints from a trusted source.
+    An SB3 model zip is a pickle container: SB3's own ``PPO.load``, ``SAC.load``,
+    ``RecurrentPPO.load`` (and rl-zoo3) execute code from it. Load only model zips and
+    checkpoints from a trusted source.
 
     Parameters
     ----------
     path
         The ``.zip``.
+    algo
+        The algorithm that wrote it (a run's ``meta.json["algo"]``).
     env
         The VecEnv to continue training on (None: inference only).
     hp
         The run's rl-zoo3 hyper-parameters (``policy``, ``policy_kwargs``, ``learning_rate``,
-        ``clip_range``...) as parsed by :func:`agents.train.ppo_kwargs` with ``policy`` added.
+        ``clip_range``, ``train_freq``...) as parsed by :func:`agents.train_config.algo_kwargs`
+        with ``policy`` added.
     """
-    from stable_baselines3 import PPO
+    from agents.algorithms import algorithm
 
+    spec = algorithm(algo)
+    cls = spec.cls()
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"model {path} does not exist")
     hp = dict(hp or {})
     data = _zip_data(path)
-    policy = hp.get("policy", "MlpPolicy")
-    if policy not in PPO.policy_aliases:
-        raise ValueError(f"policy {policy!r} is not one of {sorted(PPO.policy_aliases)}")
+    policy = hp.get("policy", spec.policies[0])
+    if policy not in cls.policy_aliases:
+        raise ValueError(f"policy {policy!r} is not one of {sorted(cls.policy_aliases)} ({spec.name})")
     custom: dict[str, Any] = {}
     for key, value in data.items():
         if not (isinstance(value, dict) and ":serialized:" in value):
@@ -342,14 +361,16 @@ def load_ppo(
         if key in _RESET_TO_NONE:
             custom[key] = None
         elif key == "policy_class":
-            custom[key] = PPO.policy_aliases[policy]
+            custom[key] = cls.policy_aliases[policy]
         elif key in ("observation_space", "action_space"):
             custom[key] = getattr(env, key) if env is not None else _box_from_json(value, key, path)
         elif key == "policy_kwargs":
             custom[key] = dict(hp.get("policy_kwargs") or {})
-        elif key in ("learning_rate", "clip_range", "clip_range_vf"):
-            default = {"learning_rate": 3e-4, "clip_range": 0.2, "clip_range_vf": None}[key]
-            custom[key] = hp.get(key, default)
+            if spec.off_policy:
+                # OffPolicyAlgorithm.__init__ adds use_sde to the policy kwargs it saves
+                custom[key]["use_sde"] = bool(data.get("use_sde", False))
+        elif key in spec.schedules or (spec.off_policy and key == "train_freq"):
+            custom[key] = hp.get(key, spec.default(key))
         else:
             raise UnsafeFileError(f"{path}: the model holds a pickled {key!r} that cannot be rebuilt without unpickling it")
     if env is not None:
@@ -357,7 +378,88 @@ def load_ppo(
             saved = data.get(key) or {}
             if "_shape" in saved and _shape(saved) != getattr(env, key).shape:
                 raise ValueError(f"{path}: the model's {key} has shape {_shape(saved)}, the env's {getattr(env, key).shape}")
-    return PPO.load(str(path), env=env, device=device, custom_objects=custom, **kwargs)
+    return cls.load(str(path), env=env, device=device, custom_objects=custom, **kwargs)
+
+
+def load_ppo(path: str | Path, env=None, hp: dict[str, Any] | None = None, device: str = "cpu", **kwargs):
+    """:func:`load_model` of a PPO zip."""
+    return load_model(path, "ppo", env=env, hp=hp, device=device, **kwargs)
+
+
+# ---------------------------------------------------------------- replay buffers
+
+REPLAY_FORMAT = 1
+_REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+
+
+def _rows(key: str, n: int, size: int, optimize_memory_usage: bool) -> int:
+    """Rows of ``key`` that hold data when ``n`` are filled: with optimize_memory_usage the next
+    observation of the last transition sits in the following row of ``observations``."""
+    return min(n + 1, size) if optimize_memory_usage and key == "observations" else n
+
+
+def save_replay_buffer(buffer, path: str | Path) -> Path:
+    """An off-policy algorithm's ``ReplayBuffer`` as an ``.npz`` of plain arrays (SB3's own format is a pickle).
+
+    Only the filled part is written (``buffer_size`` rows once full), with the write position and
+    whether it wrapped; atomically, as :meth:`NormalizationStats.save`.
+    """
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    if type(buffer) is not ReplayBuffer:
+        raise ValueError(f"{type(buffer).__name__}: only SB3's plain ReplayBuffer is saved without pickling")
+    path = Path(path)
+    n = buffer.buffer_size if buffer.full else buffer.pos
+    arrays = {
+        k: getattr(buffer, k)[: _rows(k, n, buffer.buffer_size, buffer.optimize_memory_usage)]
+        for k in _REPLAY_ARRAYS
+        if getattr(buffer, k, None) is not None
+    }
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(
+        tmp,
+        format=np.int64(REPLAY_FORMAT),
+        pos=np.int64(buffer.pos),
+        full=np.bool_(buffer.full),
+        buffer_size=np.int64(buffer.buffer_size),
+        optimize_memory_usage=np.bool_(buffer.optimize_memory_usage),
+        **arrays,
+    )
+    tmp.replace(path)
+    return path
+
+
+def load_replay_buffer(buffer, path: str | Path) -> int:
+    """Fill a freshly built ``ReplayBuffer`` from :func:`save_replay_buffer`'s file; return the transitions read.
+
+    ``allow_pickle=False``; the shapes must be those of ``buffer`` (same spaces, envs, size).
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            if int(d["format"]) != REPLAY_FORMAT:
+                raise ValueError(f"replay buffer format {int(d['format'])}; this version reads {REPLAY_FORMAT}")
+            f = {k: d[k] for k in d.files}
+    except (ValueError, KeyError, OSError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{path}: not a replay buffer file ({exc})") from None
+    if int(f["buffer_size"]) != buffer.buffer_size or bool(f["optimize_memory_usage"]) != buffer.optimize_memory_usage:
+        raise ValueError(
+            f"{path}: a buffer of {int(f['buffer_size'])} rows (optimize_memory_usage "
+            f"{bool(f['optimize_memory_usage'])}); the model's has {buffer.buffer_size} "
+            f"({buffer.optimize_memory_usage}): keep buffer_size when resuming"
+        )
+    n = buffer.buffer_size if bool(f["full"]) else int(f["pos"])
+    for k in _REPLAY_ARRAYS:
+        target = getattr(buffer, k, None)
+        if target is None:
+            continue
+        rows = _rows(k, n, buffer.buffer_size, buffer.optimize_memory_usage)
+        if k not in f or f[k].shape != (rows, *target.shape[1:]):
+            expected = (rows, *target.shape[1:])
+            raise ValueError(f"{path}: {k} has shape {f[k].shape if k in f else None}; expected {expected}")
+        target[:rows] = f[k]
+    buffer.pos, buffer.full = int(f["pos"]), bool(f["full"])
+    return n * buffer.n_envs
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,6 +4,7 @@ Layout (written by :func:`agents.train.train`)::
 
     model.zip  vecnormalize.npz  best_model.zip  best_vecnormalize.npz  config.yaml  meta.json
     progress.csv  evaluations.npz  monitor/vec.monitor.csv  checkpoints/  tb/  learning_curve.png
+    replay_buffer.npz  (SAC)
     .lock      (while a training runs: its pid)
 """
 
@@ -47,6 +48,7 @@ RUN_ARTIFACTS = (
     "progress.csv",
     "evaluations.npz",
     "learning_curve.png",
+    "replay_buffer.npz",
     "monitor",
     "checkpoints",
     "tb",

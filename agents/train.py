@@ -1,16 +1,18 @@
-"""Train PPO on an MDEP env from an rl-zoo3-style YAML file.
+"""Train PPO, SAC or RecurrentPPO on an MDEP env from an rl-zoo3-style YAML file.
 
     python -m agents.train --config configs/ppo/default.yaml [--out runs/NAME] [--seed 0]
                            [--n-timesteps N] [--resume runs/NAME/model.zip] [--force]
                            [--tensorboard] [--verbose {0,1,2}] [--progress {auto,bar,lines,none}]
 
 The config format (rl-zoo3's, plus an ``agents`` key) is described in :mod:`agents.train_config`
-and docs/training.md. The run folder gets ``model.zip`` (the last model), ``vecnormalize.npz``
-(its normalisation statistics), ``best_model.zip`` and ``best_vecnormalize.npz`` (EvalCallback's
-best), ``config.yaml`` (the config used), ``meta.json`` (status, timesteps, wall time, the
-segments of a resumed run), ``progress.csv`` (SB3's logger), ``monitor/vec.monitor.csv``
-(training episodes), ``evaluations.npz``, ``checkpoints/`` (by env steps and by wall time),
-``tb/`` (with ``--tensorboard``) and ``learning_curve.png``.
+and docs/training.md; the algorithm is ``agents.algo`` (``ppo``, ``sac``, ``recurrent_ppo``) or
+the config's folder (``configs/sac/...``), see :mod:`agents.algorithms`. The run folder gets
+``model.zip`` (the last model), ``vecnormalize.npz`` (its normalisation statistics),
+``best_model.zip`` and ``best_vecnormalize.npz`` (EvalCallback's best), ``config.yaml`` (the
+config used), ``meta.json`` (status, timesteps, wall time, the segments of a resumed run),
+``progress.csv`` (SB3's logger), ``monitor/vec.monitor.csv`` (training episodes),
+``evaluations.npz``, ``checkpoints/`` (by env steps and by wall time), ``tb/`` (with
+``--tensorboard``), ``learning_curve.png`` and, for SAC, ``replay_buffer.npz``.
 
 SIGINT or SIGTERM stops the run at the next env step and saves the model, statistics and
 meta.json (``status: interrupted``); ``--resume RUN/model.zip`` continues it in the same folder,
@@ -18,8 +20,9 @@ appending to progress.csv, the monitor file and evaluations.npz. A folder in use
 (``.lock``); a folder that holds a run is not overwritten without ``--force``.
 
 Model zips and checkpoints are SB3 files that contain pickled objects: SB3's own ``PPO.load``
-can execute code from them, so they must come from a trusted source. agents.train resumes
-from them without unpickling those objects (:func:`agents.artifacts.load_ppo`).
+(``SAC.load``, ``RecurrentPPO.load``) can execute code from them, so they must come from a
+trusted source. agents.train resumes from them without unpickling those objects
+(:func:`agents.artifacts.load_model`).
 """
 
 from __future__ import annotations
@@ -36,7 +39,15 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_ppo
+from agents.algorithms import ALGORITHMS, check_policy_kwargs
+from agents.artifacts import (
+    ChecksumError,
+    NormalizationStats,
+    UnsafeFileError,
+    load_model,
+    load_replay_buffer,
+    save_replay_buffer,
+)
 from agents.literals import LiteralError
 from agents.run_folder import (
     RunFolderError,
@@ -57,6 +68,7 @@ from agents.run_folder import (
 from agents.train_config import (
     AGENT_DEFAULTS,
     ConfigError,
+    algo_kwargs,
     env_kwargs,
     load_config,
     make_wrapper,
@@ -68,6 +80,7 @@ from agents.train_config import (
 __all__ = [
     "AGENT_DEFAULTS",
     "ConfigError",
+    "algo_kwargs",
     "load_config",
     "main",
     "make_env",
@@ -84,6 +97,7 @@ __all__ = [
 USER_ERRORS = (ConfigError, LiteralError, RunFolderError, UnsafeFileError, ChecksumError, FileNotFoundError)
 EXIT_CODES = {"SIGINT": 130, "SIGTERM": 143}  # the shell's 128 + signal number
 PROGRESS_MODES = ("auto", "bar", "lines", "none")
+REPLAY_FILE = "replay_buffer.npz"
 
 
 def make_env(
@@ -219,7 +233,7 @@ def train(
     callbacks: list | None = None,
     handle_signals: bool = True,
 ) -> Path:
-    """Train (or continue) one PPO run; return its run folder (``meta.json`` there records the results).
+    """Train (or continue) one PPO, SAC or RecurrentPPO run; return its run folder (``meta.json`` there records the results).
 
     Parameters
     ----------
@@ -260,7 +274,6 @@ def train(
         re-raised after saving).
     """
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
@@ -290,7 +303,13 @@ def train(
     total = int(hp["n_timesteps"])
     n_envs = int(hp["n_envs"])
     nk = normalize_kwargs(hp)
-    kw = ppo_kwargs(hp)
+    spec = ALGORITHMS[agent["algo"]]
+    kw = algo_kwargs(hp, spec.name)
+    policy = hp.get("policy", spec.policies[0])
+    try:
+        check_policy_kwargs(spec, policy, kw.get("policy_kwargs") or {}, f"{env_id}.policy_kwargs")
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
     ckpt = None
     if resume is not None:
@@ -346,12 +365,14 @@ def train(
                 clip_obs=nk.get("clip_obs", 10.0),
             )
         verbose = int(verbose)
+        replayed = None
         if ckpt is not None:
-            model = load_ppo(ckpt, env=venv, hp={"policy": hp.get("policy", "MlpPolicy"), **kw}, device=agent["device"])
+            model = load_model(ckpt, spec.name, env=venv, hp={"policy": policy, **kw}, device=agent["device"])
             done = int(model.num_timesteps)
+            if spec.off_policy:
+                replayed = _resume_replay_buffer(model, ckpt)
         else:
-            policy = hp.get("policy", "MlpPolicy")
-            model = PPO(policy, venv, seed=seed, device=agent["device"], verbose=min(verbose, 1), **kw)
+            model = spec.cls()(policy, venv, seed=seed, device=agent["device"], verbose=min(verbose, 1), **kw)
             done = 0
         model.set_logger(_make_logger(run_dir, verbose, tensorboard, append))
 
@@ -395,6 +416,8 @@ def train(
             "timesteps_start": done,
             "resumed_from": str(ckpt) if ckpt else None,
         }
+        if spec.off_policy and ckpt is not None:
+            segment["replay_buffer_transitions_restored"] = replayed or 0
         meta = _meta(env_id, eval_id, hp, agent, n_envs, seed, torch.get_num_threads())
         meta.update(
             status="running",
@@ -415,7 +438,7 @@ def train(
                 callback=cbs,
                 progress_bar=mode == "bar",
                 reset_num_timesteps=ckpt is None,
-                tb_log_name="ppo",
+                tb_log_name=spec.name,
             )
             status = "finished"
         except KeyboardInterrupt:  # a second signal, or Ctrl-C with handle_signals=False
@@ -460,7 +483,7 @@ def train(
             write_json_atomic(run_dir / "meta.json", meta)
             model.logger.close()
             stopper.restore()
-        plot_learning_curve(run_dir, f"PPO on {env_id}: {model.num_timesteps} steps, {wall / 60:.1f} min")
+        plot_learning_curve(run_dir, f"{spec.class_name} on {env_id}: {model.num_timesteps} steps, {wall / 60:.1f} min")
         if verbose and status != "interrupted":
             print(f"run folder: {run_dir}  ({status}: {steps} steps in {wall:.1f} s, {steps / max(wall, 1e-9):.0f} steps/s)")
         return run_dir
@@ -472,12 +495,29 @@ def train(
 
 
 def _save_run(model, venv_norm, run_dir: Path) -> None:
-    """model.zip and vecnormalize.npz, each replaced atomically (a crash while saving keeps the old one)."""
+    """model.zip, vecnormalize.npz and (off-policy) replay_buffer.npz, each replaced atomically."""
     tmp = run_dir / "model.tmp.zip"
     model.save(tmp)
     tmp.replace(run_dir / "model.zip")
     if venv_norm is not None:
         NormalizationStats.from_vecnormalize(venv_norm).save(run_dir / "vecnormalize.npz")
+    if getattr(model, "replay_buffer", None) is not None:
+        save_replay_buffer(model.replay_buffer, run_dir / REPLAY_FILE)
+
+
+def _resume_replay_buffer(model, ckpt: Path) -> int | None:
+    """Refill an off-policy model's replay buffer from the replay_buffer.npz beside ``ckpt`` (None if absent).
+
+    Only ``model.zip`` has one (the step checkpoints do not, to keep them small): resumed from a
+    checkpoint, SAC starts from an empty buffer, and meta.json's segment says so.
+    """
+    path = ckpt.with_name(REPLAY_FILE)
+    if ckpt.name != "model.zip" or not path.exists():
+        return None
+    try:
+        return load_replay_buffer(model.replay_buffer, path)
+    except ValueError as exc:
+        raise ConfigError(f"--resume {ckpt}: {exc}") from None
 
 
 def _read_meta(run_dir: Path) -> dict[str, Any]:
@@ -492,6 +532,7 @@ def _read_meta(run_dir: Path) -> dict[str, Any]:
 
 def _meta(env_id, eval_id, hp, agent, n_envs, seed, threads) -> dict[str, Any]:
     return {
+        "algo": agent["algo"],
         "env_id": env_id,
         "eval_env_id": eval_id,
         "n_envs": n_envs,

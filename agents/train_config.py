@@ -1,11 +1,13 @@
 """Read and check an rl-zoo3-style training config (agents.train) without running code from it.
 
-The YAML file has one top-level key per env id, as in rl-zoo3 (``MDEP-v0``,
-``MDEP-Randomized-v0``...), holding ``n_envs``, ``n_timesteps``, ``policy``, PPO keyword
-arguments, ``normalize`` (bool or a ``"dict(...)"`` string), ``policy_kwargs`` (a
-``"dict(...)"`` string), ``env_kwargs`` and ``env_wrapper`` (rl-zoo3's syntax: a dotted
-class name, or a list of ``{dotted name: kwargs}``). A second top-level key ``agents``,
-which rl-zoo3 ignores, holds agents.train's settings (:data:`AGENT_DEFAULTS`).
+The YAML file has one top-level key per env id, as in rl-zoo3 (``MDEP-v0``, ``MDEP-
+Randomized-v0``...), holding ``n_envs``, ``n_timesteps``, ``policy``, the algorithm's keyword
+arguments (:mod:`agents.algorithms`: PPO, SAC, RecurrentPPO), ``normalize`` (bool or a
+``"dict(...)"`` string), ``policy_kwargs`` (a ``"dict(...)"`` string), ``env_kwargs`` and
+``env_wrapper`` (rl-zoo3's syntax: a dotted class name, or a list of ``{dotted name: kwargs}``). A
+second top-level key ``agents``, which rl-zoo3 ignores, holds agents.train's settings
+(:data:`AGENT_DEFAULTS`), among them ``algo`` (``ppo``, ``sac``, ``recurrent_ppo``); without it
+the config's folder names the algorithm as in rl-zoo3 (``configs/sac/x.yaml``), else PPO.
 
 The ``dict(...)`` strings are parsed by :mod:`agents.literals` (never ``eval``); wrapper
 classes must be Gymnasium wrappers from :data:`WRAPPER_MODULES`; every key is checked, and
@@ -20,12 +22,14 @@ import importlib
 from pathlib import Path
 from typing import Any
 
+from agents.algorithms import ALGORITHMS, Algorithm, algo_of_folder, algorithm, check_values
 from agents.literals import parse_kwargs
 from mdep_env.yaml_input import YAMLInputError, load_yaml_text
 
 __all__ = [
     "AGENT_DEFAULTS",
     "ConfigError",
+    "algo_kwargs",
     "load_config",
     "make_wrapper",
     "normalize_kwargs",
@@ -34,35 +38,19 @@ __all__ = [
 ]
 
 MAX_CONFIG_BYTES = 1_000_000
-# rl-zoo3 keys agents.train reads; PPO keywords are the rest
+# rl-zoo3 keys agents.train reads; the algorithm's keywords are the rest
 ZOO_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper"}
 # rl-zoo3 keys agents.train does not implement: an error, not silently ignored
 UNSUPPORTED_ZOO_KEYS = {"frame_stack", "callback", "vec_env_wrapper", "n_envs_eval", "eval_env_kwargs"}
-# PPO.__init__ keywords a config may set (the others are set by agents.train)
-PPO_KEYS = {
-    "learning_rate",
-    "n_steps",
-    "batch_size",
-    "n_epochs",
-    "gamma",
-    "gae_lambda",
-    "clip_range",
-    "clip_range_vf",
-    "normalize_advantage",
-    "ent_coef",
-    "vf_coef",
-    "max_grad_norm",
-    "use_sde",
-    "sde_sample_freq",
-    "target_kl",
-    "stats_window_size",
-}
+# PPO.__init__ keywords a config may set (the others are set by agents.train); SAC's and
+# RecurrentPPO's are in agents.algorithms
+PPO_KEYS = ALGORITHMS["ppo"].keys
 NORMALIZE_KEYS = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon"}
-POLICIES = ("MlpPolicy", "CnnPolicy", "MultiInputPolicy")
 # env_wrapper classes are imported only from these packages (importing runs a module's code)
 WRAPPER_MODULES = ("agents.", "mdep_env.", "gymnasium.wrappers.", "stable_baselines3.common.", "sb3_contrib.common.")
 
 AGENT_DEFAULTS: dict[str, Any] = {
+    "algo": None,  # "ppo", "sac" or "recurrent_ppo"; None: the config's folder name if it is one, else "ppo"
     "seed": 0,
     "vec_env": "dummy",  # "dummy" (one process), "subproc" (n_envs worker processes) or "mdep" (MDEPVectorEnv)
     "eval_env": None,  # None: the training env id
@@ -92,11 +80,23 @@ def _positive_int(value: Any, where: str, minimum: int = 1) -> int:
     return int(f)
 
 
-def _check_agent(agent: dict[str, Any], src: str) -> dict[str, Any]:
+def _check_agent(agent: dict[str, Any], src: str, folder_algo: str | None = None) -> dict[str, Any]:
     unknown = set(agent) - set(AGENT_DEFAULTS)
     if unknown:
         raise ConfigError(f"{src}: unknown 'agents' keys {sorted(unknown)}; known {sorted(AGENT_DEFAULTS)}")
     a = dict(agent)
+    if a["algo"] is None:
+        a["algo"] = folder_algo or "ppo"
+    else:
+        try:
+            a["algo"] = algorithm(a["algo"], f"{src}: agents.algo").name
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        if folder_algo is not None and folder_algo != a["algo"]:
+            raise ConfigError(
+                f"{src}: agents.algo = {a['algo']!r} but the config's folder names {folder_algo!r}; "
+                "make them agree (or move the file)"
+            )
     a["seed"] = _positive_int(a["seed"], f"{src}: agents.seed", 0)
     for key in ("eval_freq", "n_eval_episodes", "checkpoint_freq"):
         a[key] = _positive_int(a[key], f"{src}: agents.{key}")
@@ -112,20 +112,23 @@ def _check_agent(agent: dict[str, Any], src: str) -> dict[str, Any]:
     return a
 
 
-def _check_hp(hp: dict[str, Any], src: str) -> None:
+def _check_hp(hp: dict[str, Any], src: str, algo: Algorithm = ALGORITHMS["ppo"]) -> None:
     bad = set(hp) & UNSUPPORTED_ZOO_KEYS
     if bad:
         raise ConfigError(f"{src}: {sorted(bad)} not supported by agents.train; remove them")
-    unknown = set(hp) - ZOO_KEYS - PPO_KEYS
+    unknown = set(hp) - ZOO_KEYS - algo.keys
     if unknown:
         raise ConfigError(
             f"{src}: unknown keys {sorted(unknown)}; allowed rl-zoo3 keys {sorted(ZOO_KEYS)} "
-            f"and PPO keywords {sorted(PPO_KEYS)}"
+            f"and {algo.class_name} keywords {sorted(algo.keys)}"
         )
     hp["n_envs"] = _positive_int(hp.get("n_envs", 1), f"{src}: n_envs")
     hp["n_timesteps"] = _positive_int(hp.get("n_timesteps", 1_000_000), f"{src}: n_timesteps")
-    if hp.get("policy", "MlpPolicy") not in POLICIES:
-        raise ConfigError(f"{src}: policy = {str(hp.get('policy'))[:40]!r} is invalid; allowed {', '.join(POLICIES)}")
+    hp.setdefault("policy", algo.policies[0])
+    if hp["policy"] not in algo.policies:
+        raise ConfigError(
+            f"{src}: policy = {str(hp['policy'])[:40]!r} is invalid for {algo.name}; allowed {', '.join(algo.policies)}"
+        )
     # parse every string field now: a bad one fails before anything is built
     for key in ("policy_kwargs", "env_kwargs"):
         if key in hp:
@@ -134,7 +137,7 @@ def _check_hp(hp: dict[str, Any], src: str) -> None:
     spec = wrapper_spec(hp, src)
     for name, _ in spec:
         _wrapper_class(name, src)
-    ppo_kwargs(hp, src)
+    algo_kwargs(hp, algo.name, src)
 
 
 def read_config_mapping(path: str | Path | dict[str, Any]) -> tuple[Any, str]:
@@ -186,10 +189,11 @@ def load_config(path: str | Path | dict[str, Any], env_id: str | None = None) ->
     agents = data.get("agents") or {}
     if not isinstance(agents, dict):
         raise ConfigError(f"{src}: agents must be a mapping of settings")
-    agent = _check_agent({**AGENT_DEFAULTS, **agents}, src)
+    folder_algo = None if isinstance(path, dict) else algo_of_folder(path)
+    agent = _check_agent({**AGENT_DEFAULTS, **agents}, src, folder_algo)
     if agent["eval_env"] is not None and agent["eval_env"] not in reg.ENV_IDS:
         raise ConfigError(f"{src}: agents.eval_env = {agent['eval_env']!r} is not one of {', '.join(reg.ENV_IDS)}")
-    _check_hp(hp, f"{src}: {env_id}")
+    _check_hp(hp, f"{src}: {env_id}", ALGORITHMS[agent["algo"]])
     return env_id, hp, agent
 
 
@@ -245,8 +249,23 @@ def env_kwargs(hp: dict[str, Any], src: str = "config") -> dict[str, Any]:
 
 def ppo_kwargs(hp: dict[str, Any], src: str = "config") -> dict[str, Any]:
     """PPO keyword arguments: the config's PPO keys, ``lin_<x>`` schedules and the parsed policy_kwargs."""
-    kw = {k: v for k, v in hp.items() if k in PPO_KEYS}
-    for key in ("learning_rate", "clip_range"):
+    return algo_kwargs(hp, "ppo", src)
+
+
+def algo_kwargs(hp: dict[str, Any], algo: str = "ppo", src: str = "config") -> dict[str, Any]:
+    """The algorithm's keyword arguments: its config keys (values checked), ``lin_<x>`` schedules, policy_kwargs.
+
+    ``train_freq: [4, step]`` (a YAML list) becomes the tuple SB3 expects.
+    """
+    spec = ALGORITHMS[algo]
+    kw = {k: v for k, v in hp.items() if k in spec.keys}
+    try:
+        check_values(spec, kw, src)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    if isinstance(kw.get("train_freq"), list):
+        kw["train_freq"] = (int(kw["train_freq"][0]), str(kw["train_freq"][1]))
+    for key in spec.schedules:
         v = kw.get(key)
         if isinstance(v, str):
             if not v.startswith("lin_"):
