@@ -15,7 +15,8 @@ tables) and figures (``DIR/safe_scores.png``, ``DIR/learning_curves_<task>.png``
 * Non-privileged controllers get only the ground view (:mod:`agents.controllers.ground`);
   privileged ones are listed apart and never ranked.
 * Learned policies: every training run of the task in ``--runs`` (a folder per seed with
-  ``meta.json``) is evaluated; across training seeds the IQM of the per-run mean safe score with
+  ``meta.json``; PPO, SAC or RecurrentPPO, grouped by run name and algorithm) is evaluated;
+  across training seeds the IQM of the per-run mean safe score with
   a 95 % stratified-bootstrap interval (:func:`agents.stats.iqm_interval`), and the paired
   difference (per episode, mean over training seeds) against the best non-privileged baseline
   (:func:`agents.stats.paired_difference`). The shipped policy of a task (``agents/policies/<name>``)
@@ -119,16 +120,25 @@ def _summary(rows: list[dict[str, Any]], oracle: dict[int, float]) -> dict[str, 
 
 
 def _training_runs(runs_dir: Path, env_id: str) -> dict[str, list[Path]]:
-    """Training run folders of a task, grouped by config name (``ppo_delayed_s0`` -> ``ppo_delayed``)."""
-    groups: dict[str, list[Path]] = {}
+    """Training run folders of a task, grouped by config name (``sac_delayed_s0`` -> ``sac_delayed``).
+
+    Any algorithm agents.train trains (``meta.json["algo"]``; PPO when absent). A name whose runs
+    hold more than one algorithm is split into ``<name>[<algo>]`` groups, so that a group's seeds
+    are always runs of one algorithm.
+    """
+    by_name: dict[str, dict[str, list[Path]]] = {}
     if not runs_dir.exists():
-        return groups
+        return {}
     for meta in sorted(runs_dir.glob("*/meta.json")):
         m = json.loads(meta.read_text())
         if m.get("env_id") != env_id or not (meta.parent / "model.zip").exists():
             continue
         name = meta.parent.name.rsplit("_s", 1)[0]
-        groups.setdefault(name, []).append(meta.parent)
+        by_name.setdefault(name, {}).setdefault(str(m.get("algo") or "ppo"), []).append(meta.parent)
+    groups: dict[str, list[Path]] = {}
+    for name, algos in by_name.items():
+        for algo, dirs in algos.items():
+            groups[name if len(algos) == 1 else f"{name}[{algo}]"] = dirs
     return groups
 
 
@@ -251,6 +261,7 @@ def evaluate_task(
             "model_based": False,
             "aggregate": True,
             "training_seeds": len(dirs),
+            "algo": loaded.algo,
             "safe_score_iqm": iqm_interval(per_run).as_dict(),
             "safe_score_mean": float(np.mean(per_run)),
             "delta_v_mean": float(np.mean([res[f"{group}/{d.name}"]["delta_v_mean"] for d in dirs])),

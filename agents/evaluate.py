@@ -6,8 +6,10 @@
 A policy is a baseline name (``seed``, ``best_constant``, ``feedback``, ``open_loop``, ``hand``),
 ``ppo`` (the shipped policy, agents/policies/default: PPO residual on the feedback heuristic),
 ``ppo_structured`` (agents/policies/structured: PPO alone in the structured action space), or a
-run folder (``ppo:runs/NAME`` or a path; ``ppo:runs/NAME/best_model.zip`` picks another model file of the
-folder). Each policy runs the episodes of seeds 0..N-1 on every scenario (MDEP-v0 is
+run folder of any algorithm agents.train trains (``ppo:runs/NAME``, ``sac:runs/NAME``,
+``recurrent_ppo:runs/NAME`` or a path; the folder's meta.json names the algorithm;
+``ppo:runs/NAME/best_model.zip`` picks another model file of the folder). Each policy runs the
+episodes of seeds 0..N-1 on every scenario (MDEP-v0 is
 deterministic: its N episodes are equal).
 
 Printed (and written to ``<out>/results.md``): a markdown table per scenario with the mean and
@@ -54,12 +56,19 @@ def load_policy(spec: str):
         return PPOPolicy(DEFAULT_POLICY_DIR, name="ppo")
     if spec == "ppo_structured":
         return PPOPolicy(DEFAULT_POLICY_DIR.parent / "structured", name="ppo_structured")
-    path = spec[4:] if spec.startswith("ppo:") else spec
+    from agents.algorithms import canonical_name
+
+    prefix, _, rest = spec.partition(":")
+    path = rest if rest and canonical_name(prefix) is not None else spec
     p = Path(path)
     if p.suffix == ".zip":
-        return PPOPolicy(p.parent, model=p.name, name=f"ppo:{p.parent.name}/{p.stem}")
+        pol = PPOPolicy(p.parent, model=p.name)
+        pol.name = f"{pol.algo}:{p.parent.name}/{p.stem}"
+        return pol
     if p.is_dir():
-        return PPOPolicy(p, name=f"ppo:{p.name}")
+        pol = PPOPolicy(p)
+        pol.name = f"{pol.algo}:{p.name}"
+        return pol
     raise ValueError(
         f"unknown policy {spec!r}: a baseline ({', '.join(BASELINES)}), 'ppo', 'ppo_structured' or a run folder"
     )

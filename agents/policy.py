@@ -1,8 +1,8 @@
-"""A trained PPO run folder (or a shipped policy folder) as a :class:`agents.common.Policy`.
+"""A trained run folder (PPO, SAC, RecurrentPPO) or a shipped policy folder as a :class:`agents.common.Policy`.
 
 Nothing is unpickled: the normalisation statistics are ``vecnormalize.npz`` (plain arrays), the
 config is read with the bounded YAML loader (``mdep_env.yaml_input``) and its ``policy_kwargs``
-with :mod:`agents.literals`, and the model zip is loaded by :func:`agents.artifacts.load_ppo`,
+with :mod:`agents.literals`, and the model zip is loaded by :func:`agents.artifacts.load_model`,
 which replaces every pickled entry of SB3's zip by a rebuilt one. Still, **a model zip is an SB3 pickle container: SB3's own
 ``PPO.load`` executes code from it; use model zips from trusted sources only.** A shipped policy
 folder (agents/policies/*) carries ``SHA256SUMS``, verified before anything is loaded.
@@ -14,8 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
+from agents.algorithms import ALGORITHMS
+from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
 from agents.common import OBS_BETA, Policy, structured_to_controls
+from agents.controllers.learned import FrameHistory, SB3Actor, frame_stack_of, run_algo
 from agents.literals import parse_kwargs
 from mdep_env.yaml_input import load_yaml_file
 
@@ -23,8 +25,10 @@ __all__ = ["DEFAULT_POLICY_DIR", "SHIPPED_POLICIES_DIR", "PPOPolicy"]
 
 SHIPPED_POLICIES_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY_DIR = SHIPPED_POLICIES_DIR / "default"
-# wrappers whose action mapping PPOPolicy reproduces on a plain env
+# wrappers whose action mapping PPOPolicy reproduces on a plain env (at most one of them)
 KNOWN_WRAPPERS = ("StructuredActionWrapper", "ResidualFeedbackWrapper")
+# wrappers that leave the action alone: a training-only reward, and the frame stack (replayed by FrameHistory)
+PASS_THROUGH_WRAPPERS = ("SafetyMarginReward", "FrameStackObservation")
 
 
 def _is_shipped(folder: Path) -> bool:
@@ -41,11 +45,23 @@ def run_hyperparameters(cfg: Path) -> dict:
     return hp
 
 
+def model_hyperparameters(hp: dict, algo: str, src: str = "config.yaml") -> dict:
+    """What :func:`agents.artifacts.load_model` rebuilds a model zip from: the policy name and the
+    algorithm's keyword arguments of a run's config (``lin_<x>`` schedules as functions)."""
+    from agents.algorithms import ALGORITHMS
+    from agents.train_config import algo_kwargs
+
+    return {"policy": hp.get("policy", ALGORITHMS[algo].policies[0]), **algo_kwargs(hp, algo, src)}
+
+
 class PPOPolicy(Policy):
     """Load ``model.zip`` (or ``model``), ``vecnormalize.npz`` and ``config.yaml`` of a run folder.
 
-    ``predict(obs, info)`` normalises the observation with the saved statistics, asks the PPO
-    model for its (wrapper) action, and maps it to the env's action the way the training
+    The algorithm (PPO, SAC or RecurrentPPO) is the folder's (:func:`agents.controllers.learned.run_algo`).
+    ``predict(obs, info)`` stacks frames as the training's ``FrameStackObservation`` did,
+    normalises the observation with the saved statistics, asks the model for its (wrapper)
+    action (a RecurrentPPO model with its LSTM state, reset by :meth:`reset`), and maps it to
+    the env's action the way the training
     wrapper did (:class:`agents.common.StructuredActionWrapper` or
     :class:`agents.wrappers.ResidualFeedbackWrapper`, read from config.yaml), so the policy
     runs on a plain ``gymnasium.make("MDEP-v0")``.
@@ -75,8 +91,11 @@ class PPOPolicy(Policy):
         if (self.run_dir / CHECKSUM_FILE).exists() or _is_shipped(self.run_dir):
             required = (model, "config.yaml", *((stats,) if (self.run_dir / stats).exists() else ()))
             verify_checksums(self.run_dir, required=required)
-        hp, self.wrapper, self.wrapper_kwargs = self._read_config()
-        self.model = load_ppo(self.run_dir / model, hp=hp, device=device)
+        hp, self.wrapper, self.wrapper_kwargs, cfg = self._read_config()
+        self.algo = run_algo(self.run_dir, cfg)
+        self.model = load_model(
+            self.run_dir / model, self.algo, hp=model_hyperparameters(hp, self.algo, str(self.run_dir)), device=device
+        )
         self.vecnorm: NormalizationStats | None = None
         npz = self.run_dir / stats
         if npz.exists():
@@ -89,41 +108,44 @@ class PPOPolicy(Policy):
             )
         elif hp.get("normalize"):
             raise FileNotFoundError(f"{npz} does not exist (config.yaml trains with normalize)")
+        self.actor = SB3Actor(self.model, ALGORITHMS[self.algo].recurrent, self.vecnorm, FrameHistory(*frame_stack_of(cfg)))
         self._heuristic = None
         if self.wrapper == "ResidualFeedbackWrapper":
             from agents.baselines import FeedbackHeuristic
 
             self._heuristic = FeedbackHeuristic(**dict((self.wrapper_kwargs or {}).get("heuristic") or {}))
 
-    def _read_config(self) -> tuple[dict, str | None, dict]:
+    def _read_config(self) -> tuple[dict, str | None, dict, dict]:
+        """(hyper-parameters, action wrapper name or None, its kwargs, the whole config.yaml)."""
         cfg = self.run_dir / "config.yaml"
         if not cfg.exists():
-            return {}, None, {}
+            return {}, None, {}, {}
+        data = load_yaml_file(cfg) or {}
         hp = run_hyperparameters(cfg)
         wrapper, wrapper_kwargs = None, {}
         w = hp.get("env_wrapper")
-        if w:
-            item = w[0] if isinstance(w, list) else w
-            if isinstance(item, dict):
-                ((wrapper, wrapper_kwargs),) = item.items()
-            else:
-                wrapper = item
-            wrapper = str(wrapper).rsplit(".", 1)[-1]
-            if wrapper not in KNOWN_WRAPPERS or (isinstance(w, list) and len(w) > 1):
-                raise ValueError(f"{cfg}: env_wrapper {w!r}: PPOPolicy reproduces one of {', '.join(KNOWN_WRAPPERS)} only")
-        return hp, wrapper, dict(wrapper_kwargs or {})
+        for item in ([w] if isinstance(w, (str, dict)) else w) or []:
+            name, kw = next(iter(item.items())) if isinstance(item, dict) else (item, {})
+            short = str(name).rsplit(".", 1)[-1]
+            if short in PASS_THROUGH_WRAPPERS:
+                continue
+            if short not in KNOWN_WRAPPERS or wrapper is not None:
+                raise ValueError(
+                    f"{cfg}: env_wrapper {w!r}: PPOPolicy reproduces one of {', '.join(KNOWN_WRAPPERS)} "
+                    f"(besides {', '.join(PASS_THROUGH_WRAPPERS)}) only"
+                )
+            wrapper, wrapper_kwargs = short, kw
+        return hp, wrapper, dict(wrapper_kwargs or {}), data
 
     def reset(self, env=None):
         super().reset(env)
+        self.actor.reset()
         if self._heuristic is not None:
             self._heuristic.reset(env if env is not None else self._env)
 
     def raw_action(self, obs, deterministic: bool = True) -> np.ndarray:
-        o = np.asarray(obs, dtype=np.float32)
-        if self.vecnorm is not None:
-            o = self.vecnorm.normalize_obs(o[None])[0]
-        a, _ = self.model.predict(o, deterministic=deterministic)
-        return np.asarray(a, dtype=np.float64)
+        """The model's action for this decision (advances the frame stack and the LSTM state)."""
+        return self.actor.act(np.asarray(obs, dtype=np.float32), deterministic)
 
     def predict(self, obs, info=None, deterministic: bool = True) -> np.ndarray:
         a = self.raw_action(obs, deterministic)

@@ -18,7 +18,7 @@ import numpy as np
 from agents.controllers.ground import GroundPolicy, GroundView
 from mdep_env.yaml_input import load_yaml_file
 
-__all__ = ["FrameHistory", "LearnedPolicy", "SafetyMarginReward", "frame_stack_of"]
+__all__ = ["FrameHistory", "LearnedPolicy", "SB3Actor", "SafetyMarginReward", "frame_stack_of", "run_algo"]
 
 
 class SafetyMarginReward(gym.Wrapper):
@@ -119,32 +119,84 @@ class FrameHistory:
         return np.stack(self._frames)
 
 
+def run_algo(run_dir: str | Path, cfg: dict[str, Any] | None = None) -> str:
+    """The algorithm of a run folder: ``meta.json["algo"]`` and config.yaml's ``agents.algo``.
+
+    Both are written by :mod:`agents.train`; a folder with neither (runs before SAC and
+    RecurrentPPO existed) is PPO. Two that disagree, or a name :mod:`agents.algorithms` does not
+    know, is refused (ValueError).
+    """
+    import json
+
+    from agents.algorithms import algorithm
+
+    run_dir = Path(run_dir)
+    names = {}
+    if (run_dir / "meta.json").exists():
+        meta = json.loads((run_dir / "meta.json").read_text())
+        if meta.get("algo") is not None:
+            names["meta.json"] = algorithm(meta["algo"], f"{run_dir / 'meta.json'}: algo").name
+    agents = (cfg or {}).get("agents") or {}
+    if isinstance(agents, dict) and agents.get("algo") is not None:
+        names["config.yaml"] = algorithm(agents["algo"], f"{run_dir / 'config.yaml'}: agents.algo").name
+    if len(set(names.values())) > 1:
+        raise ValueError(f"{run_dir}: meta.json says algo {names['meta.json']!r}, config.yaml {names['config.yaml']!r}")
+    return next(iter(names.values()), "ppo")
+
+
+class SB3Actor:
+    """A loaded SB3 model acting on one env's raw observations, as it did in training.
+
+    Per decision: stack the frames as ``FrameStackObservation`` did (:class:`FrameHistory`),
+    normalise with the run's statistics, and ask the model. A recurrent model (RecurrentPPO)
+    carries its LSTM state from one decision to the next and starts it afresh at the first
+    decision of an episode (``episode_start``), as SB3's ``evaluate_policy`` drives it.
+    """
+
+    def __init__(self, model, recurrent: bool, vecnorm=None, frames: FrameHistory | None = None) -> None:
+        self.model, self.recurrent, self.vecnorm = model, bool(recurrent), vecnorm
+        self.frames = frames or FrameHistory(1)
+        self.reset()
+
+    def reset(self) -> None:
+        self.frames.reset()
+        self._state = None
+        self._start = True
+
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """The model's action (float64, as the model gives it) for this decision's observation."""
+        o = self.frames.push(obs)
+        if self.vecnorm is not None:
+            o = self.vecnorm.normalize_obs(o[None])[0]
+        if self.recurrent:
+            a, self._state = self.model.predict(
+                o, state=self._state, episode_start=np.array([self._start]), deterministic=deterministic
+            )
+        else:
+            a, _ = self.model.predict(o, deterministic=deterministic)
+        self._start = False
+        return np.asarray(a, dtype=np.float64).reshape(-1)
+
+
 class LearnedPolicy(GroundPolicy):
     """A run folder of :mod:`agents.train` (model.zip, vecnormalize.npz, config.yaml) as a controller.
 
     It reads only ``view.obs`` (frames stacked as in training when the config stacks them)
-    and returns the raw env action. PPO only (``meta.json["algo"]``), loaded without unpickling
-    (:func:`agents.artifacts.load_ppo`); the folder's ``SHA256SUMS`` is checked when it has one.
+    and returns the raw env action. PPO, SAC or RecurrentPPO (:func:`run_algo`), loaded without
+    unpickling (:func:`agents.artifacts.load_model`); a RecurrentPPO policy carries its LSTM
+    state through the episode (:class:`SB3Actor`). The folder's ``SHA256SUMS`` is checked when
+    it has one.
     """
 
     learned = True
 
     def __init__(self, run_dir: str | Path, model: str = "model.zip", name: str | None = None) -> None:
         super().__init__()
-        import json
-
-        from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
-        from agents.policy import run_hyperparameters
+        from agents.algorithms import ALGORITHMS
+        from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
+        from agents.policy import model_hyperparameters, run_hyperparameters
 
         self.run_dir = Path(run_dir)
-        meta = {}
-        if (self.run_dir / "meta.json").exists():
-            meta = json.loads((self.run_dir / "meta.json").read_text())
-        algo = str(meta.get("algo", "ppo")).lower()
-        if algo != "ppo":
-            # SB3's SAC/RecurrentPPO.load unpickle the zip's entries; only PPO has a loader that does not
-            raise UnsafeFileError(f"{self.run_dir}: algo {algo!r} has no safe loader yet (PPO only)")
-        self.algo = algo
         if (self.run_dir / CHECKSUM_FILE).exists():
             verify_checksums(self.run_dir, required=(model, "config.yaml"))
         cfg = {}
@@ -152,36 +204,28 @@ class LearnedPolicy(GroundPolicy):
         if (self.run_dir / "config.yaml").exists():
             cfg = load_yaml_file(self.run_dir / "config.yaml") or {}
             hp = run_hyperparameters(self.run_dir / "config.yaml")
-        self.model = load_ppo(self.run_dir / model, hp=hp, device="cpu")
-        self.name = name or f"{algo}:{self.run_dir.name}"
-        self.vecnorm = None
+        self.algo = run_algo(self.run_dir, cfg)
+        spec = ALGORITHMS[self.algo]
+        mhp = model_hyperparameters(hp, self.algo, str(self.run_dir / "config.yaml"))
+        self.model = load_model(self.run_dir / model, self.algo, hp=mhp, device="cpu")
+        self.name = name or f"{self.algo}:{self.run_dir.name}"
+        vecnorm = None
         npz = self.run_dir / "vecnormalize.npz"
         if npz.exists():
-            self.vecnorm = NormalizationStats.load(npz)
+            vecnorm = NormalizationStats.load(npz)
         elif npz.with_suffix(".pkl").exists():
             raise UnsafeFileError(
                 f"{npz.with_suffix('.pkl')} is a pickle and is not read; if you trust it, convert it once: "
                 f"python -m agents.artifacts convert {npz.with_suffix('.pkl')} {npz}"
             )
+        self.vecnorm = vecnorm
         self.stack, padding = frame_stack_of(cfg)
-        self._frames = FrameHistory(self.stack, padding)
-        self._lstm = None
+        self.actor = SB3Actor(self.model, spec.recurrent, vecnorm, FrameHistory(self.stack, padding))
 
     def reset(self, env=None) -> None:
         super().reset(env)
-        self._frames.reset()
-        self._lstm = None
-        self._start = True
+        self.actor.reset()
 
     def act(self, view: GroundView) -> np.ndarray:
-        o = self._frames.push(view.obs)
-        if self.vecnorm is not None:
-            o = self.vecnorm.normalize_obs(o[None])[0]
-        if self.algo in ("recurrentppo", "recurrent_ppo", "ppo_lstm"):
-            a, self._lstm = self.model.predict(
-                o, state=self._lstm, episode_start=np.array([self._start]), deterministic=True
-            )
-            self._start = False
-        else:
-            a, _ = self.model.predict(o, deterministic=True)
-        return np.clip(np.asarray(a, dtype=np.float32).reshape(-1), -1.0, 1.0)
+        a = self.actor.act(view.obs, deterministic=True)
+        return np.clip(a.astype(np.float32), -1.0, 1.0)
