@@ -270,7 +270,7 @@ def check_values(algo: Algorithm, kw: dict[str, Any], src: str) -> None:
         else:
             continue
         if not ok:
-            raise ValueError(f"{src}: {key} = {str(value)[:40]!r} is invalid for {algo.name}; allowed {what}")
+            raise ValueError(f"{src}: {key} = {repr(value)[:40]} is invalid for {algo.name}; allowed {what}")
 
 
 # set by the algorithm itself, never by policy_kwargs

@@ -1,0 +1,44 @@
+# SAC (Stable-Baselines3) on MDEP-Identify-v0's raw action space (power, cut-off, focus as the env defines
+# them): no heuristic inside. The training reward of configs/ppo/identify.yaml
+# (agents.controllers.learned.SafetyMarginReward): -20 x the excess of the step's true peak over 0.98
+# T_limit, and the first step past T_limit ends the episode and takes back everything it earned plus 0.5.
+# Input: the last 10 observations (gymnasium.wrappers.FrameStackObservation, zero-padded; 50 s, longer than
+# the 18-50 s round trip), as configs/distill uses: SAC's networks see no history otherwise.
+# Replay buffer as large as the run (nothing is forgotten), one gradient step per env step.
+# 3 training seeds (0-2), 150k steps each; measured 40-60 steps/s on the shared 2-core machine
+# (docs/training.md, "SAC and RecurrentPPO"), i.e. about 45-60 min per seed:
+#   for s in 0 1 2; do nice -n 5 python -m agents.train --config configs/sac/identify.yaml --seed $s \
+#       --out runs/sac_identify_s$s --no-progress; done
+MDEP-Identify-v0:
+  n_envs: 1
+  n_timesteps: !!float 1.5e5
+  policy: 'MlpPolicy'
+  buffer_size: 150000
+  learning_starts: 5000
+  batch_size: 256
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  learning_rate: !!float 3e-4
+  ent_coef: 'auto'
+  target_entropy: 'auto'
+  normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
+  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], qf=[256, 256]))"
+  env_wrapper:
+    - agents.controllers.learned.SafetyMarginReward:
+        penalty: 20.0
+        margin: 0.98
+        forfeit: true
+        violation_penalty: 0.5
+    - gymnasium.wrappers.FrameStackObservation:
+        stack_size: 10
+        padding_type: zero
+agents:
+  algo: sac
+  seed: 0
+  vec_env: dummy
+  eval_env: MDEP-Identify-v0
+  eval_freq: 20000
+  n_eval_episodes: 5
+  checkpoint_freq: 50000
