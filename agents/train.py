@@ -307,7 +307,8 @@ def train(
     kw = algo_kwargs(hp, spec.name)
     policy = hp.get("policy", spec.policies[0])
     try:
-        check_policy_kwargs(spec, policy, kw.get("policy_kwargs") or {}, f"{env_id}.policy_kwargs")
+        where = f"{'config' if isinstance(config, dict) else config}: {env_id}.policy_kwargs"
+        check_policy_kwargs(spec, policy, kw.get("policy_kwargs") or {}, where)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
 

@@ -4,27 +4,28 @@
 # T_limit, and the first step past T_limit ends the episode and takes back everything it earned plus 0.5.
 # Input: the last 10 observations (gymnasium.wrappers.FrameStackObservation, zero-padded; 50 s, longer than
 # the 18-50 s round trip), as configs/distill uses: SAC's networks see no history otherwise.
-# Replay buffer as large as the run (nothing is forgotten), one gradient step per env step.
-# 3 training seeds (0-2), 150k steps each; measured 40-60 steps/s on the shared 2-core machine
-# (docs/training.md, "SAC and RecurrentPPO"), i.e. about 45-60 min per seed:
+# Replay buffer as large as the run (nothing is forgotten). 4 envs, 2 gradient steps per vector step (one
+# per 2 env steps): an SB3 SAC gradient step costs ~22-26 ms of CPU here whatever the width of the
+# networks (64-128 units; 53 ms at 256), so one per env step would cost 4x the env itself.
+# 3 training seeds (0-2), 150k steps each; XX_RATE (docs/training.md, "SAC and RecurrentPPO"):
 #   for s in 0 1 2; do nice -n 5 python -m agents.train --config configs/sac/delayed.yaml --seed $s \
 #       --out runs/sac_delayed_s$s --no-progress; done
 MDEP-Delayed-v0:
-  n_envs: 1
+  n_envs: 4
   n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
   buffer_size: 150000
   learning_starts: 5000
   batch_size: 256
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   tau: 0.005
   gamma: 0.995
   learning_rate: !!float 3e-4
   ent_coef: 'auto'
   target_entropy: 'auto'
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
-  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], qf=[256, 256]))"
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], qf=[128, 128]))"
   env_wrapper:
     - agents.controllers.learned.SafetyMarginReward:
         penalty: 20.0
