@@ -200,17 +200,18 @@ def test_replay_buffer_round_trip_and_refusals(tmp_path):
     from stable_baselines3.common.buffers import ReplayBuffer
 
     obs_space, act_space = gym.spaces.Box(-1, 1, (3, 4)), gym.spaces.Box(-1, 1, (2,))
-    buf = ReplayBuffer(50, obs_space, act_space, device="cpu", n_envs=2)
     rng = np.random.default_rng(0)
-    for _ in range(30):
-        o, o2 = rng.normal(size=(2, 3, 4)), rng.normal(size=(2, 3, 4))
-        buf.add(o, o2, rng.normal(size=(2, 2)), rng.normal(size=2), rng.random(2) < 0.1, [{}, {}])
-    path = save_replay_buffer(buf, tmp_path / "rb.npz")
-    fresh = ReplayBuffer(50, obs_space, act_space, device="cpu", n_envs=2)
-    assert load_replay_buffer(fresh, path) == 60
-    assert (fresh.pos, fresh.full) == (buf.pos, buf.full)
-    for k in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
-        assert np.array_equal(getattr(fresh, k), getattr(buf, k)), k
+    for size, transitions, full in ((100, 60, False), (50, 50, True)):  # 30 adds of 2 envs; the second wraps
+        buf = ReplayBuffer(size, obs_space, act_space, device="cpu", n_envs=2)
+        for _ in range(30):
+            o, o2 = rng.normal(size=(2, 3, 4)), rng.normal(size=(2, 3, 4))
+            buf.add(o, o2, rng.normal(size=(2, 2)), rng.normal(size=2), rng.random(2) < 0.1, [{}, {}])
+        path = save_replay_buffer(buf, tmp_path / "rb.npz")
+        fresh = ReplayBuffer(size, obs_space, act_space, device="cpu", n_envs=2)
+        assert load_replay_buffer(fresh, path) == transitions
+        assert (fresh.pos, fresh.full) == (buf.pos, buf.full) and fresh.full == full
+        for k in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
+            assert np.array_equal(getattr(fresh, k), getattr(buf, k)), k
     with pytest.raises(ValueError, match="buffer_size"):
         load_replay_buffer(ReplayBuffer(40, obs_space, act_space, device="cpu", n_envs=2), path)
     np.savez(tmp_path / "bad.npz", format=np.int64(1), actions=np.array([_Touch(tmp_path / "x")], dtype=object))
