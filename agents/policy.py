@@ -48,7 +48,6 @@ def run_hyperparameters(cfg: Path) -> dict:
 def model_hyperparameters(hp: dict, algo: str, src: str = "config.yaml") -> dict:
     """What :func:`agents.artifacts.load_model` rebuilds a model zip from: the policy name and the
     algorithm's keyword arguments of a run's config (``lin_<x>`` schedules as functions)."""
-    from agents.algorithms import ALGORITHMS
     from agents.train_config import algo_kwargs
 
     return {"policy": hp.get("policy", ALGORITHMS[algo].policies[0]), **algo_kwargs(hp, algo, src)}
