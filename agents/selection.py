@@ -6,8 +6,10 @@
 Every run of the group (``runs/ppo_delayed_s*``) plays the selection episodes; the run with the
 fewest violations, then the highest mean safe Delta v/c (Delta v/c, 0 for an episode past the
 limit), is copied to ``--ship`` (:func:`agents.run_folder.ship`: model, statistics, config,
-checksums). Selection seeds lie below the held-out range (10,000 up) and above the tuning seeds
-(0-7), so the benchmark's held-out evaluation of the shipped policy never saw the choice.
+checksums). A policy already shipped there plays the same episodes first; if it is better by
+the same rule, the command refuses (exit 2) to replace it unless ``--force``. Selection seeds
+lie below the held-out range (10,000 up) and above the tuning seeds (0-7), so the benchmark's
+held-out evaluation of the shipped policy never saw the choice.
 The table of every run is written to ``<ship>/selection.json``.
 """
 
@@ -18,9 +20,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mdep_env.cli_errors import ArgumentParser, run_command
+from mdep_env.cli_errors import ArgumentParser, UsageError, run_command
 
-__all__ = ["main", "score_runs", "select"]
+__all__ = ["main", "replaces", "score_runs", "select"]
 
 HELD_OUT_START = 10_000
 
@@ -62,6 +64,15 @@ def select(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return min(rows, key=lambda r: (r["violations"], -r["safe_delta_v_mean"]))
 
 
+def _key(row: dict[str, Any]) -> tuple[int, float]:
+    return (row["violations"], -row["safe_delta_v_mean"])
+
+
+def replaces(best: dict[str, Any], shipped: dict[str, Any] | None) -> bool:
+    """Whether ``best`` may replace the ``shipped`` row: it is not worse by :func:`select`'s rule."""
+    return shipped is None or _key(best) <= _key(shipped)
+
+
 def _seed_range(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     a, b = int(lo), int(hi or lo)
@@ -79,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--group", required=True, help="run-name prefix: runs <group>_s<seed>")
     ap.add_argument("--seeds", default="1000-1099", help="selection seeds A-B (below 10000)")
     ap.add_argument("--ship", default=None, help="copy the chosen run here (model, statistics, checksums)")
+    ap.add_argument("--force", action="store_true", help="replace a shipped policy at --ship even if it scores better")
     a = ap.parse_args(argv)
     try:
         seeds = _seed_range(a.seeds)
@@ -95,9 +107,32 @@ def main(argv: list[str] | None = None) -> int:
     if a.ship:
         from agents.run_folder import ship
 
+        shipped = None
+        if (Path(a.ship) / "model.zip").exists():
+            shipped = score_runs(a.task, [Path(a.ship)], seeds)[0]
+            print(
+                f"  shipped {a.ship}: {shipped['violations']}/{shipped['episodes']} violations, "
+                f"safe dv/c {shipped['safe_delta_v_mean']:.5f}"
+            )
+        if not replaces(best, shipped) and not a.force:
+            raise UsageError(
+                f"--ship {a.ship}: the shipped policy is better on seeds {a.seeds} "
+                f"({shipped['violations']} violations, safe dv/c {shipped['safe_delta_v_mean']:.5f}) than "
+                f"{best['run']} ({best['violations']}, {best['safe_delta_v_mean']:.5f}); not replaced (--force replaces it)"
+            )
         dest = ship(best["run"], a.ship)
         (dest / "selection.json").write_text(
-            json.dumps({"task": a.task, "seeds": [seeds[0], seeds[-1]], "chosen": best["run"], "runs": rows}, indent=1)
+            json.dumps(
+                {
+                    "task": a.task,
+                    "seeds": [seeds[0], seeds[-1]],
+                    "chosen": best["run"],
+                    "runs": rows,
+                    "replaced": shipped,
+                    "forced": bool(a.force and not replaces(best, shipped)),
+                },
+                indent=1,
+            )
         )
         print(f"shipped {best['run']} -> {dest}")
     return 0
