@@ -93,6 +93,11 @@ class DistillSettings:
         Inclusive seed range of the training launches (drawn without replacement, per training seed).
     epochs, batch_size, learning_rate : int, int, float
         Adam on the mean squared error of the policy mean, after every iteration, over all data so far.
+    over_weight : float
+        Weight of a squared power error where the student's power is above the teacher's (1: plain
+        mean squared error). Above 1 the power fitted is an expectile below the teacher's mean
+        (asymmetric least squares, Newey & Powell 1987): where the student's input cannot tell
+        decisions apart, it errs towards the cooler command.
     """
 
     teacher: str = "mpc"
@@ -104,6 +109,7 @@ class DistillSettings:
     epochs: int = 40
     batch_size: int = 256
     learning_rate: float = 1e-3
+    over_weight: float = 1.0
 
     @classmethod
     def from_dict(cls, d: dict[str, Any] | None, src: str = "config") -> DistillSettings:
@@ -123,7 +129,7 @@ class DistillSettings:
                 raise ConfigError(f"{src}: distill.{key} = {v!r} must be an integer in [{lo}, {hi}]")
         if isinstance(s.batch_size, bool) or not isinstance(s.batch_size, int) or not 1 <= s.batch_size <= 1_000_000:
             raise ConfigError(f"{src}: distill.batch_size = {s.batch_size!r} must be an integer in [1, 1000000]")
-        for key, lo, hi in (("beta_decay", 0.0, 1.0), ("learning_rate", 1e-7, 1.0)):
+        for key, lo, hi in (("beta_decay", 0.0, 1.0), ("learning_rate", 1e-7, 1.0), ("over_weight", 1.0, 1000.0)):
             v = getattr(s, key)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
                 raise ConfigError(f"{src}: distill.{key} = {v!r} must be a number in [{lo}, {hi}]")
@@ -256,8 +262,21 @@ def observation_stats(x: np.ndarray):
     )
 
 
+def weighted_squared_error(mean, target, over_weight: float = 1.0):
+    """Mean squared error of the actions, the power entry (0) weighted ``over_weight`` where it is too high."""
+    import torch
+
+    err2 = (mean - target) ** 2
+    if over_weight != 1.0:
+        w = torch.ones_like(err2)
+        w[:, 0] = torch.where(mean[:, 0] > target[:, 0], over_weight, 1.0)
+        err2 = err2 * w
+    return torch.mean(err2)
+
+
 def fit(model, x: np.ndarray, y: np.ndarray, stats, s: DistillSettings, rng) -> float:
-    """Adam on the MSE between the policy mean and the teacher's actions; the last epoch's mean loss."""
+    """Adam on the (power-asymmetric) squared error between the policy mean and the teacher's actions;
+    the last epoch's mean loss."""
     import torch
 
     pol = model.policy
@@ -277,7 +296,7 @@ def fit(model, x: np.ndarray, y: np.ndarray, stats, s: DistillSettings, rng) -> 
             idx = torch.as_tensor(perm[i : i + s.batch_size])
             feats = pol.extract_features(xt[idx], pol.pi_features_extractor)
             mean = pol.action_net(pol.mlp_extractor.forward_actor(feats))
-            loss = torch.mean((mean - yt[idx]) ** 2)
+            loss = weighted_squared_error(mean, yt[idx], s.over_weight)
             opt.zero_grad()
             loss.backward()
             opt.step()

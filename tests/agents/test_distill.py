@@ -182,3 +182,26 @@ def test_blind_safe_teacher_plans_for_the_hottest_sail_until_it_has_seen_one():
     assert not seen[0] and seen[-1], "the ground sees the lit sail within the first round trip"
     for r, s in zip(ratios, seen, strict=True):
         assert r == pytest.approx(1.0 if s else 1.0e-5 / a)
+
+
+@pytest.mark.parametrize("w", [1.0, 3.0])
+def test_over_weight_fits_the_power_expectile_below_the_mean(w):
+    import torch
+
+    from agents.distill import weighted_squared_error
+
+    # two decisions the student cannot tell apart: teacher power (entry 0) -1 and +1 -> constant c
+    target = torch.tensor([[-1.0, 0.2, 0.0], [1.0, 0.2, 0.0]])
+    grid = np.linspace(-1.0, 1.0, 2001)
+    losses = [float(weighted_squared_error(torch.tensor([[c, 0.2, 0.0]] * 2), target, w)) for c in grid]
+    best = grid[int(np.argmin(losses))]
+    assert best == pytest.approx((1.0 - w) / (1.0 + w), abs=1e-3)  # the 1/(1+w) expectile of {-1, +1}
+    # an under-shoot of the power and any error of the other entries cost plain squares
+    low = weighted_squared_error(torch.tensor([[-1.5, 0.2, 0.0]]), target[:1], w)
+    other = weighted_squared_error(torch.tensor([[-1.0, 0.7, 0.0]]), target[:1], w)
+    assert float(low) == pytest.approx(0.25 / 3) and float(other) == pytest.approx(0.25 / 3)
+
+
+def test_over_weight_below_one_is_refused():
+    with pytest.raises(ConfigError, match=r"distill.over_weight = 0.5 must be a number in \[1.0, 1000.0\]"):
+        load_distill_config(_config(over_weight=0.5))
