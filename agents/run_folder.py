@@ -305,9 +305,13 @@ def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Pat
     if (run_dir / stats).exists():
         shutil.copy(run_dir / stats, dest / "vecnormalize.npz")
         names.append("vecnormalize.npz")
+    elif (dest / "vecnormalize.npz").exists():
+        (dest / "vecnormalize.npz").unlink()  # a policy shipped before must leave none of its files behind
     for f in ("config.yaml", "meta.json", "learning_curve.png", "evaluations.npz"):
         if (run_dir / f).exists():
             shutil.copy(run_dir / f, dest / f)
             names.append(f)
+        elif (dest / f).exists():
+            (dest / f).unlink()
     write_checksums(dest, names)
     return dest

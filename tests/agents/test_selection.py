@@ -142,3 +142,19 @@ def test_ship_replaces_a_worse_shipped_policy(tmp_path, monkeypatch):
     record = json.loads((dest / "selection.json").read_text())
     assert record["chosen"].endswith("grp_s1") and not record["forced"]
     assert (dest / "SHA256SUMS").exists()
+
+
+def test_ship_leaves_no_file_of_the_policy_it_replaces(tmp_path):
+    from agents.run_folder import ship
+
+    old, new, dest = tmp_path / "old", tmp_path / "new", tmp_path / "dest"
+    old.mkdir()
+    new.mkdir()
+    for f in ("model.zip", "vecnormalize.npz", "learning_curve.png", "evaluations.npz", "meta.json"):
+        (old / f).write_bytes(b"old")
+    (new / "model.zip").write_bytes(b"new")
+    (new / "meta.json").write_bytes(b"new")
+    ship(old, dest)
+    ship(new, dest)
+    assert sorted(p.name for p in dest.iterdir()) == ["SHA256SUMS", "meta.json", "model.zip"]
+    assert "learning_curve" not in (dest / "SHA256SUMS").read_text()

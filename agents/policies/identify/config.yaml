@@ -1,32 +1,34 @@
 MDEP-Identify-v0:
-  n_envs: 8
-  n_timesteps: 250000
+  n_envs: 1
   policy: MlpPolicy
-  n_steps: 256
-  batch_size: 256
-  n_epochs: 10
-  gamma: 0.995
-  gae_lambda: 0.95
-  learning_rate: 0.0003
-  clip_range: 0.2
-  ent_coef: 0.0
-  vf_coef: 0.5
-  max_grad_norm: 0.5
-  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.995)
-  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)
+  normalize: dict(norm_obs=True, norm_reward=False)
+  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-3.0)
   env_wrapper:
-  - agents.controllers.learned.SafetyMarginReward:
-      penalty: 20.0
-      margin: 0.98
-      forfeit: true
-      violation_penalty: 0.5
+  - gymnasium.wrappers.FrameStackObservation:
+      stack_size: 16
+      padding_type: zero
+  n_timesteps: 14336
 agents:
-  seed: 2
+  seed: 0
   vec_env: dummy
-  eval_env: MDEP-Identify-v0
-  eval_freq: 40000
-  n_eval_episodes: 5
+  eval_env: null
+  eval_freq: 20000
+  n_eval_episodes: 10
   checkpoint_freq: 100000
   checkpoint_minutes: 10.0
   device: cpu
-  resumed_from: null
+distill:
+  teacher: blind_safe_exact_mpc
+  teacher_kwargs:
+    target: 0.87
+    margin: 1.04
+  iterations: 6
+  episodes_per_iteration: 24
+  beta_decay: 0.5
+  episode_seeds:
+  - 100
+  - 999
+  epochs: 40
+  batch_size: 256
+  learning_rate: 0.001
+  over_weight: 3.0
