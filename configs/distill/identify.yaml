@@ -8,7 +8,8 @@
 # 4 %, 6 DAgger iterations of 24 launches, and an asymmetric squared error on the power (over_weight 3: the
 # 1/4 expectile), because a student with 16 frames and a plain squared error (training seed 0) still
 # overheated 15 of the 100 selection launches, 13 of them at steps 11-15, where it must tell a hot sail
-# from a cold one by its first telemetry. Training launches use seeds 100-999 only. 3 training seeds:
+# from a cold one by its first telemetry. Training launches use seeds 100-999 only. Training seeds 0 and 1
+# were run (seed 2 did not fit the session):
 #   for s in 0 1 2; do python -m agents.distill --config configs/distill/identify.yaml --seed $s \
 #       --out runs/student_of_blind_safe_exact_mpc_identify_s$s; done
 MDEP-Identify-v0:
