@@ -146,7 +146,7 @@ GL_W = np.array([0.11846344252809454, 0.23931433524968324, 0.28444444444444444, 
                  0.11846344252809454])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def lagrange4(x0, x1, x2, x3, x, w):
     """Cubic Lagrange weights at ``x`` for nodes x0..x3, written into ``w``."""
     d0 = x - x0
@@ -159,7 +159,7 @@ def lagrange4(x0, x1, x2, x3, x, w):
     w[3] = d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def lagrange4_slope(x0, x1, x2, x3, x, w):
     """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3, written into ``w``."""
     d0 = x - x0
@@ -172,7 +172,7 @@ def lagrange4_slope(x0, x1, x2, x3, x, w):
     w[3] = (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def kink_quadrature_error(a):
     """Error of the Dormand-Prince 5th-order quadrature over a unit step of max(0, x - a).
 
@@ -185,7 +185,7 @@ def kink_quadrature_error(a):
     return abs(e)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def find_piece(x, side, keys, npc, hint):
     """Index of the piece whose key range [keys[j,0], keys[j,3]] holds ``x``.
 
@@ -217,7 +217,7 @@ def find_piece(x, side, keys, npc, hint):
     return lo
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def control_index(g, side, ctrl_g, nctrl):
     """Index of the control segment that holds ground time ``g``."""
     lo, hi = 0, nctrl - 1
@@ -407,7 +407,7 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab,
     return abs(f_down(mode, q, D * w1, ds, dde, phi) - f_down(mode, q, D * w2, ds, dde, phi)) <= tol
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     """Lab frequency of ground-arrival component ``m`` at ground time ``g`` (-1 if absent)."""
     j = find_piece(g, side, pc_g, npc, hint[0])
@@ -475,13 +475,13 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
     return h
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def in_band(w, p):
     """1 if ``w`` lies in the band [p[0], p[1]) of a band mirror."""
     return 1 if (p[0] <= w and (w < p[1] or p[1] == math.inf)) else 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def dense(y0, y1, k1, k3, k4, k5, k6, k7, h, th, out, n):
     """Dormand-Prince 4th-order continuous extension of the first ``n`` state entries at fraction ``th``.
 
@@ -594,7 +594,7 @@ def lump_tail(npc, n, mcap, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, g
     return n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def piece_integral(pg, vals, a, b):
     """Integral over ground time [a, b] of the cubic through (pg[k], vals[k]) (5-point Gauss)."""
     if b <= a:

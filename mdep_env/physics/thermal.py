@@ -560,7 +560,7 @@ class EmissionModel:
 # --------------------------------------------------------------------------- fast path
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def temperature_from_table(p_abs_W: float, params: np.ndarray, coeffs: np.ndarray) -> float:
     """Equilibrium temperature (K) from absorbed power (W) by table lookup (fast path).
 
