@@ -147,29 +147,29 @@ GL_W = np.array([0.11846344252809454, 0.23931433524968324, 0.28444444444444444, 
 
 
 @numba.njit(cache=True, inline="always")
-def lagrange4(x0, x1, x2, x3, x, w):
-    """Cubic Lagrange weights at ``x`` for nodes x0..x3, written into ``w``."""
+def lagrange4(x0, x1, x2, x3, x):
+    """Cubic Lagrange weights at ``x`` for nodes x0..x3 (a tuple: no array to allocate in the hot paths)."""
     d0 = x - x0
     d1 = x - x1
     d2 = x - x2
     d3 = x - x3
-    w[0] = d1 * d2 * d3 / ((x0 - x1) * (x0 - x2) * (x0 - x3))
-    w[1] = d0 * d2 * d3 / ((x1 - x0) * (x1 - x2) * (x1 - x3))
-    w[2] = d0 * d1 * d3 / ((x2 - x0) * (x2 - x1) * (x2 - x3))
-    w[3] = d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2))
+    return (d1 * d2 * d3 / ((x0 - x1) * (x0 - x2) * (x0 - x3)),
+            d0 * d2 * d3 / ((x1 - x0) * (x1 - x2) * (x1 - x3)),
+            d0 * d1 * d3 / ((x2 - x0) * (x2 - x1) * (x2 - x3)),
+            d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
 @numba.njit(cache=True, inline="always")
-def lagrange4_slope(x0, x1, x2, x3, x, w):
-    """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3, written into ``w``."""
+def lagrange4_slope(x0, x1, x2, x3, x):
+    """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3 (a tuple)."""
     d0 = x - x0
     d1 = x - x1
     d2 = x - x2
     d3 = x - x3
-    w[0] = (d2 * d3 + d1 * d3 + d1 * d2) / ((x0 - x1) * (x0 - x2) * (x0 - x3))
-    w[1] = (d2 * d3 + d0 * d3 + d0 * d2) / ((x1 - x0) * (x1 - x2) * (x1 - x3))
-    w[2] = (d1 * d3 + d0 * d3 + d0 * d1) / ((x2 - x0) * (x2 - x1) * (x2 - x3))
-    w[3] = (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2))
+    return ((d2 * d3 + d1 * d3 + d1 * d2) / ((x0 - x1) * (x0 - x2) * (x0 - x3)),
+            (d2 * d3 + d0 * d3 + d0 * d2) / ((x1 - x0) * (x1 - x2) * (x1 - x3)),
+            (d1 * d3 + d0 * d3 + d0 * d1) / ((x2 - x0) * (x2 - x1) * (x2 - x3)),
+            (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
 @numba.njit(cache=True, inline="always")
@@ -268,7 +268,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     wshift = 1.0 - side * EPS_SIDE
     focus = ctrl[3, ci]
 
-    wts = np.zeros(4)
+    wts = (0.0, 0.0, 0.0, 0.0)
     n_hist = 0
     j = -1
     cig = ci
@@ -278,7 +278,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
         j = find_piece(v, side, pc_g, npc, hint[0])
         if j >= 0:
             hint[0] = j
-            lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], v, wts)
+            wts = lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], v)
             n_hist = pc_n[j]
     else:
         tau = v + q / C - 2.0 * q / (C * (1.0 + beta))
@@ -287,7 +287,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
             j = npc - 1  # the approximate delay may reach a hair past the newest sample
         if j >= 0:
             hint[0] = j
-            lagrange4(pc_t[j, 0], pc_t[j, 1], pc_t[j, 2], pc_t[j, 3], tau, wts)
+            wts = lagrange4(pc_t[j, 0], pc_t[j, 1], pc_t[j, 2], pc_t[j, 3], tau)
             n_hist = pc_n[j]
             gm = wts[0] * pc_g[j, 0] + wts[1] * pc_g[j, 1] + wts[2] * pc_g[j, 2] + wts[3] * pc_g[j, 3]
             cig = control_index(gm, side, ctrl[0], nctrl)
@@ -413,8 +413,7 @@ def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     j = find_piece(g, side, pc_g, npc, hint[0])
     if j < 0 or m >= pc_n[j]:
         return -1.0
-    wts = np.zeros(4)
-    lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g, wts)
+    wts = lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g)
     return wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
 
 
@@ -442,8 +441,6 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
     mode = int(par[P_DIFF])
     scut = max(ctrl[2, ci], 1e-300)
     focus = ctrl[3, ci]
-    wl = np.empty(4)
-    wr = np.empty(4)
     tiny = 1e-10 * max(1.0, abs(v))
     while j + 1 < npc:
         gb = pc_g[j + 1, 0]
@@ -451,8 +448,8 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
             break
         # (a piece shorter than ``tiny``, between coincident stops, has no usable slope)
         if gb > v + tiny and pc_g[j, 3] - pc_g[j, 0] > tiny and pc_g[j + 1, 3] - pc_g[j + 1, 0] > tiny:
-            lagrange4_slope(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], gb, wl)
-            lagrange4_slope(pc_g[j + 1, 0], pc_g[j + 1, 1], pc_g[j + 1, 2], pc_g[j + 1, 3], gb, wr)
+            wl = lagrange4_slope(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], gb)
+            wr = lagrange4_slope(pc_g[j + 1, 0], pc_g[j + 1, 1], pc_g[j + 1, 2], pc_g[j + 1, 3], gb)
             jump = 0.0  # W/s
             for m in range(min(min(pc_n[j], pc_n[j + 1]), n0 - 1)):
                 dY = 0.0
@@ -599,11 +596,10 @@ def piece_integral(pg, vals, a, b):
     """Integral over ground time [a, b] of the cubic through (pg[k], vals[k]) (5-point Gauss)."""
     if b <= a:
         return 0.0
-    wts = np.zeros(4)
     s = 0.0
     for m in range(5):
         x = a + GL_X[m] * (b - a)
-        lagrange4(pg[0], pg[1], pg[2], pg[3], x, wts)
+        wts = lagrange4(pg[0], pg[1], pg[2], pg[3], x)
         s += GL_W[m] * (wts[0] * vals[0] + wts[1] * vals[1] + wts[2] * vals[2] + wts[3] * vals[3])
     return s * (b - a)
 
@@ -639,6 +635,9 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     sst = np.empty((4, 3))  # v, q, beta at the four samples
     ncs = np.zeros(4, dtype=np.int64)
     bst = np.zeros(ncap, dtype=np.int64)  # sail band status of each component over the step
+    gq = np.empty(4)  # scratch of the history check and the piece build (allocated once per call)
+    sx = np.zeros(4)
+    vals = np.empty(4)
     sail_band = sk == KIND_BAND
     ground_band = gk == KIND_BAND and par[P_DELAY] < 0.5
     while True:
@@ -914,8 +913,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                           gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
                           npc, hint, k2, True, 4, smp, aux, bst, nbst)
             st[S_NEVAL] += 3
-            gq = np.empty(4)
-            sx = np.zeros(4)
+            sx[:] = 0.0
             for s in range(4):
                 qs = y[IQ] if s == 0 else (ynew[IQ] if s == 3 else sst[s, 1])
                 vs = v if s == 0 else (vend if s == 3 else sst[s, 0])
@@ -925,8 +923,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             xm = 0.0
             for i in range(nm):
                 xm += smp[0, 4, i]
-            wq = np.empty(4)
-            lagrange4(gq[0], gq[1], gq[2], gq[3], v + 0.5 * h + 2.0 * kd[IQ] / C, wq)
+            wq = lagrange4(gq[0], gq[1], gq[2], gq[3], v + 0.5 * h + 2.0 * kd[IQ] / C)
             xc = wq[0] * sx[0] + wq[1] * sx[1] + wq[2] * sx[2] + wq[3] * sx[3]
             smax = max(max(sx[0], sx[3]), xm)
             if smax > 0.0 and ynew[IB] > 0.0:
@@ -972,7 +969,6 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         pc_n[npc] = keep
         e_keep = 0.0
         e_drop = 0.0
-        vals = np.empty(4)
         if h > 0.0:
             for i in range(nn):
                 for s in range(4):
@@ -1128,7 +1124,6 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
     Returns (cum_arrivals(v_a) J, arrivals in window J, re-emitted in window J, total stored arrivals J).
     """
     b = par[P_B]
-    wts = np.zeros(4)
     vals = np.empty(4)
     total = (pc_cum[npc - 1] + pc_E[npc - 1]) if npc > 0 else 0.0
     cum_a = pc_cum[0] if npc > 0 else 0.0
@@ -1159,7 +1154,7 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
             arr += piece_integral(pc_g[jj], vals, lo, hi)
         for m in range(5):
             x = lo + GL_X[m] * (hi - lo)
-            lagrange4(pc_g[jj, 0], pc_g[jj, 1], pc_g[jj, 2], pc_g[jj, 3], x, wts)
+            wts = lagrange4(pc_g[jj, 0], pc_g[jj, 1], pc_g[jj, 2], pc_g[jj, 3], x)
             ci = control_index(x, 0, ctrl[0], nctrl)
             sc = max(ctrl[2, ci], 1e-300)
             acc = 0.0
