@@ -499,6 +499,11 @@ class MDEPEnv(gym.Env):
         return np.clip(a, -1.0, 1.0)
 
     def _validate_action(self, action: Any) -> np.ndarray:
+        if type(action) is np.ndarray and action.shape == (self._na,) and action.dtype.kind == "f":
+            # the common case, checked without numpy's reductions (a NaN fails the comparison)
+            a = action.astype(np.float64, copy=False)
+            if all(-1.0 <= x <= 1.0 for x in a.tolist()):
+                return a
         expected = f"expected shape ({self._na},): [{', '.join(self.action_names)}], real numbers in [-1, 1]"
         try:
             raw = np.asarray(action)
