@@ -230,7 +230,7 @@ def control_index(g, side, ctrl_g, nctrl):
     return lo
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its ~30 array arguments
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
@@ -417,7 +417,7 @@ def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     return wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its ~30 array arguments
 def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X, pc_Y, pc_W,
               npc, hint, smp, bst, nbst):
     """The step (s) from ``v`` to the first history kink inside [v, v + h] the step must not straddle.
