@@ -614,6 +614,27 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     (the caller enlarges it and calls again: the state is consistent at a node),
     or ``ST_FAIL`` (step size underflow or beta -> 1).
     """
+    # the scratch is allocated here, so that the stepping loop allocates nothing and runs
+    # without numba's reference counting (:func:`_advance_steps`)
+    hint = np.zeros(1, dtype=np.int64)
+    hint[0] = int(st[S_HINT])
+    scr = np.empty((9, NY))  # ynew, ytmp, k2..k7, kd
+    sst = np.empty((4, 3))  # v, q, beta at the four samples
+    ncs = np.zeros(4, dtype=np.int64)
+    bst = np.zeros(pc_X.shape[1], dtype=np.int64)  # sail band status of each component over the step
+    s4 = np.zeros((3, 4))  # gq, sx, vals: the history check and the piece build
+    return _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
+                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
+                          smp, aux, rec, rec_c, rec_level, hint, scr[0], scr[1], scr[2], scr[3], scr[4], scr[5],
+                          scr[6], scr[7], scr[8], sst, ncs, bst, s4[0], s4[1], s4[2])
+
+
+@numba.njit(cache=True, nogil=True, _nrt=False)
+def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
+                   pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
+                   smp, aux, rec, rec_c, rec_level, hint, ynew, ytmp, k2, k3, k4, k5, k6, k7, kd, sst, ncs, bst,
+                   gq, sx, vals):
+    """The stepping loop of :func:`advance`, on scratch arrays it is given (it allocates nothing)."""
     ncap = pc_X.shape[1]
     pcap = pc_g.shape[0]
     fcap = fr_g.shape[0]
@@ -621,23 +642,6 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     rtol = par[P_RTOL]
     ptol = par[P_PTOL]
     mcap = int(par[P_MERGE])
-    hint = np.zeros(1, dtype=np.int64)
-    hint[0] = int(st[S_HINT])
-    ynew = np.empty(NY)
-    ytmp = np.empty(NY)
-    k2 = np.empty(NY)
-    k3 = np.empty(NY)
-    k4 = np.empty(NY)
-    k5 = np.empty(NY)
-    k6 = np.empty(NY)
-    k7 = np.empty(NY)
-    kd = np.empty(NY)
-    sst = np.empty((4, 3))  # v, q, beta at the four samples
-    ncs = np.zeros(4, dtype=np.int64)
-    bst = np.zeros(ncap, dtype=np.int64)  # sail band status of each component over the step
-    gq = np.empty(4)  # scratch of the history check and the piece build (allocated once per call)
-    sx = np.zeros(4)
-    vals = np.empty(4)
     sail_band = sk == KIND_BAND
     ground_band = gk == KIND_BAND and par[P_DELAY] < 0.5
     while True:
