@@ -150,33 +150,33 @@ GL_W = np.array([0.11846344252809454, 0.23931433524968324, 0.28444444444444444, 
                  0.11846344252809454])
 
 
-@numba.njit(cache=True)
-def lagrange4(x0, x1, x2, x3, x, w):
-    """Cubic Lagrange weights at ``x`` for nodes x0..x3, written into ``w``."""
+@numba.njit(cache=True, inline="always")
+def lagrange4(x0, x1, x2, x3, x):
+    """Cubic Lagrange weights at ``x`` for nodes x0..x3 (a tuple: no array to allocate in the hot paths)."""
     d0 = x - x0
     d1 = x - x1
     d2 = x - x2
     d3 = x - x3
-    w[0] = d1 * d2 * d3 / ((x0 - x1) * (x0 - x2) * (x0 - x3))
-    w[1] = d0 * d2 * d3 / ((x1 - x0) * (x1 - x2) * (x1 - x3))
-    w[2] = d0 * d1 * d3 / ((x2 - x0) * (x2 - x1) * (x2 - x3))
-    w[3] = d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2))
+    return (d1 * d2 * d3 / ((x0 - x1) * (x0 - x2) * (x0 - x3)),
+            d0 * d2 * d3 / ((x1 - x0) * (x1 - x2) * (x1 - x3)),
+            d0 * d1 * d3 / ((x2 - x0) * (x2 - x1) * (x2 - x3)),
+            d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
-@numba.njit(cache=True)
-def lagrange4_slope(x0, x1, x2, x3, x, w):
-    """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3, written into ``w``."""
+@numba.njit(cache=True, inline="always")
+def lagrange4_slope(x0, x1, x2, x3, x):
+    """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3 (a tuple)."""
     d0 = x - x0
     d1 = x - x1
     d2 = x - x2
     d3 = x - x3
-    w[0] = (d2 * d3 + d1 * d3 + d1 * d2) / ((x0 - x1) * (x0 - x2) * (x0 - x3))
-    w[1] = (d2 * d3 + d0 * d3 + d0 * d2) / ((x1 - x0) * (x1 - x2) * (x1 - x3))
-    w[2] = (d1 * d3 + d0 * d3 + d0 * d1) / ((x2 - x0) * (x2 - x1) * (x2 - x3))
-    w[3] = (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2))
+    return ((d2 * d3 + d1 * d3 + d1 * d2) / ((x0 - x1) * (x0 - x2) * (x0 - x3)),
+            (d2 * d3 + d0 * d3 + d0 * d2) / ((x1 - x0) * (x1 - x2) * (x1 - x3)),
+            (d1 * d3 + d0 * d3 + d0 * d1) / ((x2 - x0) * (x2 - x1) * (x2 - x3)),
+            (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def kink_quadrature_error(a):
     """Error of the Dormand-Prince 5th-order quadrature over a unit step of max(0, x - a).
 
@@ -189,7 +189,7 @@ def kink_quadrature_error(a):
     return abs(e)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def find_piece(x, side, keys, npc, hint):
     """Index of the piece whose key range [keys[j,0], keys[j,3]] holds ``x``.
 
@@ -221,7 +221,7 @@ def find_piece(x, side, keys, npc, hint):
     return lo
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def control_index(g, side, ctrl_g, nctrl):
     """Index of the control segment that holds ground time ``g``."""
     lo, hi = 0, nctrl - 1
@@ -234,7 +234,7 @@ def control_index(g, side, ctrl_g, nctrl):
     return lo
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its ~30 array arguments
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
@@ -272,7 +272,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     wshift = 1.0 - side * EPS_SIDE
     focus = ctrl[3, ci]
 
-    wts = np.zeros(4)
+    wts = (0.0, 0.0, 0.0, 0.0)
     n_hist = 0
     j = -1
     cig = ci
@@ -282,7 +282,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
         j = find_piece(v, side, pc_g, npc, hint[0])
         if j >= 0:
             hint[0] = j
-            lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], v, wts)
+            wts = lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], v)
             n_hist = pc_n[j]
     else:
         tau = v + q / C - 2.0 * q / (C * (1.0 + beta))
@@ -291,7 +291,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
             j = npc - 1  # the approximate delay may reach a hair past the newest sample
         if j >= 0:
             hint[0] = j
-            lagrange4(pc_t[j, 0], pc_t[j, 1], pc_t[j, 2], pc_t[j, 3], tau, wts)
+            wts = lagrange4(pc_t[j, 0], pc_t[j, 1], pc_t[j, 2], pc_t[j, 3], tau)
             n_hist = pc_n[j]
             gm = wts[0] * pc_g[j, 0] + wts[1] * pc_g[j, 1] + wts[2] * pc_g[j, 2] + wts[3] * pc_g[j, 3]
             cig = control_index(gm, side, ctrl[0], nctrl)
@@ -411,18 +411,17 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab,
     return abs(f_down(mode, q, D * w1, ds, dde, phi) - f_down(mode, q, D * w2, ds, dde, phi)) <= tol
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     """Lab frequency of ground-arrival component ``m`` at ground time ``g`` (-1 if absent)."""
     j = find_piece(g, side, pc_g, npc, hint[0])
     if j < 0 or m >= pc_n[j]:
         return -1.0
-    wts = np.zeros(4)
-    lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g, wts)
+    wts = lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g)
     return wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its ~30 array arguments
 def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X, pc_Y, pc_W,
               npc, hint, smp, bst, nbst):
     """The step (s) from ``v`` to the first history kink inside [v, v + h] the step must not straddle.
@@ -446,8 +445,6 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
     mode = int(par[P_DIFF])
     scut = max(ctrl[2, ci], 1e-300)
     focus = ctrl[3, ci]
-    wl = np.empty(4)
-    wr = np.empty(4)
     tiny = 1e-10 * max(1.0, abs(v))
     while j + 1 < npc:
         gb = pc_g[j + 1, 0]
@@ -455,8 +452,8 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
             break
         # (a piece shorter than ``tiny``, between coincident stops, has no usable slope)
         if gb > v + tiny and pc_g[j, 3] - pc_g[j, 0] > tiny and pc_g[j + 1, 3] - pc_g[j + 1, 0] > tiny:
-            lagrange4_slope(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], gb, wl)
-            lagrange4_slope(pc_g[j + 1, 0], pc_g[j + 1, 1], pc_g[j + 1, 2], pc_g[j + 1, 3], gb, wr)
+            wl = lagrange4_slope(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], gb)
+            wr = lagrange4_slope(pc_g[j + 1, 0], pc_g[j + 1, 1], pc_g[j + 1, 2], pc_g[j + 1, 3], gb)
             jump = 0.0  # W/s
             for m in range(min(min(pc_n[j], pc_n[j + 1]), n0 - 1)):
                 dY = 0.0
@@ -479,13 +476,13 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
     return h
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def in_band(w, p):
     """1 if ``w`` lies in the band [p[0], p[1]) of a band mirror."""
     return 1 if (p[0] <= w and (w < p[1] or p[1] == math.inf)) else 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def dense(y0, y1, k1, k3, k4, k5, k6, k7, h, th, out, n):
     """Dormand-Prince 4th-order continuous extension of the first ``n`` state entries at fraction ``th``.
 
@@ -607,16 +604,15 @@ def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, sk, sp, stab, g
     return n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def piece_integral(pg, vals, a, b):
     """Integral over ground time [a, b] of the cubic through (pg[k], vals[k]) (5-point Gauss)."""
     if b <= a:
         return 0.0
-    wts = np.zeros(4)
     s = 0.0
     for m in range(5):
         x = a + GL_X[m] * (b - a)
-        lagrange4(pg[0], pg[1], pg[2], pg[3], x, wts)
+        wts = lagrange4(pg[0], pg[1], pg[2], pg[3], x)
         s += GL_W[m] * (wts[0] * vals[0] + wts[1] * vals[1] + wts[2] * vals[2] + wts[3] * vals[3])
     return s * (b - a)
 
@@ -631,6 +627,27 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     (the caller enlarges it and calls again: the state is consistent at a node),
     or ``ST_FAIL`` (step size underflow or beta -> 1).
     """
+    # the scratch is allocated here, so that the stepping loop allocates nothing and runs
+    # without numba's reference counting (:func:`_advance_steps`)
+    hint = np.zeros(1, dtype=np.int64)
+    hint[0] = int(st[S_HINT])
+    scr = np.empty((9, NY))  # ynew, ytmp, k2..k7, kd
+    sst = np.empty((4, 3))  # v, q, beta at the four samples
+    ncs = np.zeros(4, dtype=np.int64)
+    bst = np.zeros(pc_X.shape[1], dtype=np.int64)  # sail band status of each component over the step
+    s4 = np.zeros((3, 4))  # gq, sx, vals: the history check and the piece build
+    return _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
+                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
+                          smp, aux, rec, rec_c, rec_level, hint, scr[0], scr[1], scr[2], scr[3], scr[4], scr[5],
+                          scr[6], scr[7], scr[8], sst, ncs, bst, s4[0], s4[1], s4[2])
+
+
+@numba.njit(cache=True, nogil=True, _nrt=False)
+def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
+                   pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
+                   smp, aux, rec, rec_c, rec_level, hint, ynew, ytmp, k2, k3, k4, k5, k6, k7, kd, sst, ncs, bst,
+                   gq, sx, vals):
+    """The stepping loop of :func:`advance`, on scratch arrays it is given (it allocates nothing)."""
     ncap = pc_X.shape[1]
     pcap = pc_g.shape[0]
     fcap = fr_g.shape[0]
@@ -638,20 +655,6 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
     rtol = par[P_RTOL]
     ptol = par[P_PTOL]
     mcap = int(par[P_MERGE])
-    hint = np.zeros(1, dtype=np.int64)
-    hint[0] = int(st[S_HINT])
-    ynew = np.empty(NY)
-    ytmp = np.empty(NY)
-    k2 = np.empty(NY)
-    k3 = np.empty(NY)
-    k4 = np.empty(NY)
-    k5 = np.empty(NY)
-    k6 = np.empty(NY)
-    k7 = np.empty(NY)
-    kd = np.empty(NY)
-    sst = np.empty((4, 3))  # v, q, beta at the four samples
-    ncs = np.zeros(4, dtype=np.int64)
-    bst = np.zeros(ncap, dtype=np.int64)  # sail band status of each component over the step
     sail_band = sk == KIND_BAND
     ground_band = gk == KIND_BAND and par[P_DELAY] < 0.5
     while True:
@@ -927,8 +930,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
                           gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
                           npc, hint, k2, True, 4, smp, aux, bst, nbst)
             st[S_NEVAL] += 3
-            gq = np.empty(4)
-            sx = np.zeros(4)
+            sx[:] = 0.0
             for s in range(4):
                 qs = y[IQ] if s == 0 else (ynew[IQ] if s == 3 else sst[s, 1])
                 vs = v if s == 0 else (vend if s == 3 else sst[s, 0])
@@ -938,8 +940,7 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
             xm = 0.0
             for i in range(nm):
                 xm += smp[0, 4, i]
-            wq = np.empty(4)
-            lagrange4(gq[0], gq[1], gq[2], gq[3], v + 0.5 * h + 2.0 * kd[IQ] / C, wq)
+            wq = lagrange4(gq[0], gq[1], gq[2], gq[3], v + 0.5 * h + 2.0 * kd[IQ] / C)
             xc = wq[0] * sx[0] + wq[1] * sx[1] + wq[2] * sx[2] + wq[3] * sx[3]
             smax = max(max(sx[0], sx[3]), xm)
             if smax > 0.0 and ynew[IB] > 0.0:
@@ -985,7 +986,6 @@ def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, t
         pc_n[npc] = keep
         e_keep = 0.0
         e_drop = 0.0
-        vals = np.empty(4)
         if h > 0.0:
             for i in range(nn):
                 for s in range(4):
@@ -1153,7 +1153,6 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
     Returns (cum_arrivals(v_a) J, arrivals in window J, re-emitted in window J, total stored arrivals J).
     """
     b = par[P_B]
-    wts = np.zeros(4)
     vals = np.empty(4)
     total = (pc_cum[npc - 1] + pc_E[npc - 1]) if npc > 0 else 0.0
     cum_a = pc_cum[0] if npc > 0 else 0.0
@@ -1184,7 +1183,7 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
             arr += piece_integral(pc_g[jj], vals, lo, hi)
         for m in range(5):
             x = lo + GL_X[m] * (hi - lo)
-            lagrange4(pc_g[jj, 0], pc_g[jj, 1], pc_g[jj, 2], pc_g[jj, 3], x, wts)
+            wts = lagrange4(pc_g[jj, 0], pc_g[jj, 1], pc_g[jj, 2], pc_g[jj, 3], x)
             ci = control_index(x, 0, ctrl[0], nctrl)
             sc = max(ctrl[2, ci], 1e-300)
             acc = 0.0
