@@ -1,6 +1,5 @@
 """SAC and RecurrentPPO through agents.train and everything downstream, loaded without unpickling."""
 
-import base64
 import contextlib
 import json
 import os
@@ -11,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from pickle_payloads import Touch, poison_model
 
 from agents.artifacts import UnsafeFileError, load_model, load_replay_buffer, save_replay_buffer
 from agents.train import main, train
@@ -121,30 +121,6 @@ def test_recurrent_learned_policy_carries_and_resets_the_lstm_state(runs):
     assert np.array_equal(got[6], np.asarray(stateless[6], dtype=np.float64))
 
 
-class _Touch:
-    """Unpickling this runs ``open(path, 'w')``: a stand-in for any code."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = str(path)
-
-    def __reduce__(self):
-        return (open, (self.path, "w"))
-
-
-def _poison(src: Path, dest: Path, key: str, marker: Path) -> None:
-    import cloudpickle
-
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w") as zout:
-        for item in zin.infolist():
-            raw = zin.read(item.filename)
-            if item.filename == "data":
-                data = json.loads(raw)
-                payload = base64.b64encode(cloudpickle.dumps(_Touch(marker))).decode()
-                data[key] = {":type:": "<class 'object'>", ":serialized:": payload}
-                raw = json.dumps(data).encode()
-            zout.writestr(item, raw)
-
-
 @pytest.mark.parametrize("algo", ALGOS)
 def test_a_pickle_payload_in_the_zip_is_never_executed(runs, algo, tmp_path):
     run = runs[algo]
@@ -154,12 +130,12 @@ def test_a_pickle_payload_in_the_zip_is_never_executed(runs, algo, tmp_path):
     rebuilt = ("lr_schedule", "policy_class", "_last_obs", "ep_info_buffer", "learning_rate", "policy_kwargs")
     rebuilt += ("train_freq", "replay_buffer_class") if algo == "sac" else ("clip_range",)
     for key in rebuilt:
-        _poison(run / "model.zip", tmp_path / "m.zip", key, marker)
+        poison_model(run / "model.zip", tmp_path / "m.zip", key, marker)
         model = load_model(tmp_path / "m.zip", algo, hp=_hp(run, algo))
         assert not marker.exists(), key
         assert np.array_equal(model.predict(obs, deterministic=True)[0], ref.predict(obs, deterministic=True)[0]), key
     # a space whose plain fields are gone cannot be rebuilt: refused, not unpickled
-    _poison(run / "model.zip", tmp_path / "s.zip", "observation_space", marker)
+    poison_model(run / "model.zip", tmp_path / "s.zip", "observation_space", marker)
     with pytest.raises(UnsafeFileError, match="only Box spaces"):
         load_model(tmp_path / "s.zip", algo, hp=_hp(run, algo))
     assert not marker.exists()
@@ -167,7 +143,7 @@ def test_a_pickle_payload_in_the_zip_is_never_executed(runs, algo, tmp_path):
         _sb3_class(algo).load(str(tmp_path / "m.zip"), device="cpu")  # SB3's own load runs it: the test can fail
     assert marker.exists()
     marker.unlink()
-    _poison(run / "model.zip", tmp_path / "u.zip", "surprise", marker)
+    poison_model(run / "model.zip", tmp_path / "u.zip", "surprise", marker)
     with pytest.raises(UnsafeFileError, match="surprise"):
         load_model(tmp_path / "u.zip", algo)
     assert not marker.exists()
@@ -214,7 +190,7 @@ def test_replay_buffer_round_trip_and_refusals(tmp_path):
             assert np.array_equal(getattr(fresh, k), getattr(buf, k)), k
     with pytest.raises(ValueError, match="buffer_size"):
         load_replay_buffer(ReplayBuffer(40, obs_space, act_space, device="cpu", n_envs=2), path)
-    np.savez(tmp_path / "bad.npz", format=np.int64(1), actions=np.array([_Touch(tmp_path / "x")], dtype=object))
+    np.savez(tmp_path / "bad.npz", format=np.int64(1), actions=np.array([Touch(tmp_path / "x")], dtype=object))
     with pytest.raises(ValueError, match="not a replay buffer file"):
         load_replay_buffer(fresh, tmp_path / "bad.npz")
     assert not (tmp_path / "x").exists()

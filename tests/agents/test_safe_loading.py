@@ -1,15 +1,13 @@
 """No code runs from data: config strings, normalisation statistics, model zips and shipped policy folders."""
 
-import base64
 import contextlib
-import json
 import shutil
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from pickle_payloads import Touch, poison_model
 
 import agents.policy as policy_mod
 from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
@@ -102,16 +100,6 @@ def test_shipped_configs_parse_safely(name):
     assert parse_kwargs(hp["policy_kwargs"])["net_arch"]
 
 
-class _Touch:
-    """Unpickling this runs ``open(path, 'w')``: a stand-in for any code."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = str(path)
-
-    def __reduce__(self):
-        return (open, (self.path, "w"))
-
-
 def _policy_copy(tmp_path: Path, src: Path = DEFAULT_POLICY_DIR) -> Path:
     dest = tmp_path / "policy"
     shutil.copytree(src, dest)
@@ -127,7 +115,7 @@ def test_crafted_vecnormalize_pickle_is_never_unpickled(tmp_path):
     folder = _policy_copy(tmp_path)
     (folder / "vecnormalize.npz").unlink()
     (folder / "SHA256SUMS").unlink()
-    (folder / "vecnormalize.pkl").write_bytes(pickle.dumps(_Touch(marker)))
+    (folder / "vecnormalize.pkl").write_bytes(pickle.dumps(Touch(marker)))
     with pytest.raises(UnsafeFileError, match="vecnormalize.pkl is a pickle"):
         PPOPolicy(folder)
     with pytest.raises(UnsafeFileError):
@@ -137,28 +125,13 @@ def test_crafted_vecnormalize_pickle_is_never_unpickled(tmp_path):
     assert marker.exists()
 
 
-def _poison_model(src: Path, dest: Path, key: str, marker: Path) -> None:
-    """Copy an SB3 zip, putting a pickled payload into the data entry ``key``."""
-    import cloudpickle
-
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w") as zout:
-        for item in zin.infolist():
-            raw = zin.read(item.filename)
-            if item.filename == "data":
-                data = json.loads(raw)
-                payload = base64.b64encode(cloudpickle.dumps(_Touch(marker))).decode()
-                data[key] = {":type:": "<class 'object'>", ":serialized:": payload}
-                raw = json.dumps(data).encode()
-            zout.writestr(item, raw)
-
-
 def test_model_zip_pickles_are_replaced_not_unpickled(tmp_path):
     from stable_baselines3 import PPO
 
     marker = tmp_path / "pwned"
     folder = _policy_copy(tmp_path)
     (folder / "SHA256SUMS").unlink()
-    _poison_model(DEFAULT_POLICY_DIR / "model.zip", folder / "model.zip", "lr_schedule", marker)
+    poison_model(DEFAULT_POLICY_DIR / "model.zip", folder / "model.zip", "lr_schedule", marker)
     pol = PPOPolicy(folder)
     assert not marker.exists()
     ref = PPOPolicy(DEFAULT_POLICY_DIR)
@@ -171,7 +144,7 @@ def test_model_zip_pickles_are_replaced_not_unpickled(tmp_path):
 
 def test_model_zip_with_an_unknown_pickled_entry_is_refused(tmp_path):
     marker = tmp_path / "pwned"
-    _poison_model(DEFAULT_POLICY_DIR / "model.zip", tmp_path / "m.zip", "surprise", marker)
+    poison_model(DEFAULT_POLICY_DIR / "model.zip", tmp_path / "m.zip", "surprise", marker)
     with pytest.raises(UnsafeFileError, match="surprise"):
         load_ppo(tmp_path / "m.zip")
     assert not marker.exists()
@@ -224,7 +197,7 @@ def test_normalization_stats_round_trip_and_match_vecnormalize(tmp_path):
     assert np.array_equal(rebuilt.normalize_obs(obs), venv.normalize_obs(obs))
     assert (rebuilt.gamma, rebuilt.clip_obs, rebuilt.ret_rms.count) == (0.97, 3.0, venv.ret_rms.count)
     # an object array (a pickle inside the npz) is refused
-    np.savez(tmp_path / "bad.npz", format=np.int64(1), obs_mean=np.array([_Touch(tmp_path / "x")], dtype=object))
+    np.savez(tmp_path / "bad.npz", format=np.int64(1), obs_mean=np.array([Touch(tmp_path / "x")], dtype=object))
     with pytest.raises(ValueError, match="not a normalisation statistics file"):
         NormalizationStats.load(tmp_path / "bad.npz")
     assert not (tmp_path / "x").exists()
@@ -237,7 +210,7 @@ def test_resume_refuses_a_pickled_checkpoint_statistics_file(tmp_path, capsys):
     ckpt = tmp_path / "old" / "checkpoints" / "rl_model_128_steps.zip"
     ckpt.parent.mkdir(parents=True)
     shutil.copy(DEFAULT_POLICY_DIR / "model.zip", ckpt)
-    (ckpt.parent / "rl_model_vecnormalize_128_steps.pkl").write_bytes(pickle.dumps(_Touch(marker)))
+    (ckpt.parent / "rl_model_vecnormalize_128_steps.pkl").write_bytes(pickle.dumps(Touch(marker)))
     assert main(["--config", str(SMOKE), "--resume", str(ckpt), "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     assert "rl_model_vecnormalize_128_steps.pkl is a pickle" in err and "agents.artifacts convert" in err
