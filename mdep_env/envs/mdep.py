@@ -28,6 +28,7 @@ from mdep_env.envs.config import (
     drawn_overrides,
     load_env_scenario,
 )
+from mdep_env.envs.observation import N_HEAD, assemble, bin_power, normalisers
 from mdep_env.physics.budget import max_reflectance
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.physics.constants import C_M_S
@@ -67,10 +68,10 @@ _OBS_HEAD = (
     "power",
     "components_alive",
 )
+assert len(_OBS_HEAD) == N_HEAD  # the layout mdep_env.envs.observation assembles
 _OBS_HEAD_LOW = (-5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 _OBS_HEAD_HIGH = (5.0, None, 1e6, 1.0, 1e4, 1e3, 1e3, 1.0, 10.0)  # None: 1 / beta_ref
 
-_INV_LN16 = 1.0 / math.log(16.0)
 
 # history row layout (one row per control-interval boundary)
 _H_T, _H_Q, _H_B, _H_G, _H_TK, _H_TPK, _H_P, _H_N, _H_SPEC = range(9)
@@ -355,8 +356,9 @@ class MDEPEnv(gym.Env):
         self.observation_space = spaces.Box(low, high, (n_obs,), np.float32)
         self._lo64 = low.astype(np.float64)
         self._hi64 = high.astype(np.float64)
-        self._obs = np.zeros(n_obs)
-        self._n_head = len(_OBS_HEAD)
+        self._norm = normalisers(self._q0, self._lq, self._beta_ref, self._g_ref, self._t_f, self._lt_ref,
+                                 self._inv_t_lim, self._p_max)
+        self._bins_per_rad_s = self._nb / self._w_l
 
         # per-episode buffers (reused: reset clears them by resetting the counter)
         self._hist = np.zeros((self._n_steps + 1, _H_SPEC + self._nb))
@@ -483,7 +485,9 @@ class MDEPEnv(gym.Env):
     # ---------------------------------------------------------------- action mapping
     def action_to_controls(self, action: np.ndarray) -> dict[str, float]:
         """Physical controls of a normalised action (no validation)."""
-        a = np.asarray(action, dtype=np.float64).reshape(self._na).tolist()
+        return self._controls_of(np.asarray(action, dtype=np.float64).reshape(self._na).tolist())
+
+    def _controls_of(self, a: list[float]) -> dict[str, float]:
         out: dict[str, float] = {}
         if self._idx_p >= 0:
             out["power_fraction"] = self._p_lo + 0.5 * (a[self._idx_p] + 1.0) * (self._p_hi - self._p_lo)
@@ -504,12 +508,13 @@ class MDEPEnv(gym.Env):
             a[self._idx_f] = (1.0 - 1.0 / controls["focus_ratio"]) / self._defocus
         return np.clip(a, -1.0, 1.0)
 
-    def _validate_action(self, action: Any) -> np.ndarray:
+    def _validate_action(self, action: Any) -> list[float]:
+        """The action as Python floats in [-1, 1] (float32 entries convert exactly), or a one-line ValueError."""
         if type(action) is np.ndarray and action.shape == (self._na,) and action.dtype.kind == "f":
             # the common case, checked without numpy's reductions (a NaN fails the comparison)
-            a = action.astype(np.float64, copy=False)
-            if all(-1.0 <= x <= 1.0 for x in a.tolist()):
-                return a
+            x = action.tolist()
+            if all(-1.0 <= v <= 1.0 for v in x):
+                return x
         expected = f"expected shape ({self._na},): [{', '.join(self.action_names)}], real numbers in [-1, 1]"
         try:
             raw = np.asarray(action)
@@ -524,7 +529,7 @@ class MDEPEnv(gym.Env):
         lo = a.min()
         hi = a.max()
         if lo >= -1.0 and hi <= 1.0:
-            return a
+            return a.tolist()
         for i, x in enumerate(a):
             if not math.isfinite(x):
                 raise ValueError(
@@ -537,7 +542,7 @@ class MDEPEnv(gym.Env):
                 "(or make the env with clip_actions=True)"
             )
         self._n_clipped += int(np.count_nonzero((a < -1.0) | (a > 1.0)))
-        return np.clip(a, -1.0, 1.0)
+        return np.clip(a, -1.0, 1.0).tolist()
 
     # ---------------------------------------------------------------- Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -607,7 +612,7 @@ class MDEPEnv(gym.Env):
         if self._done:
             raise RuntimeError("the episode is over (terminated or truncated); call reset() before step()")
         a = self._validate_action(action)
-        ctl = self.action_to_controls(a)
+        ctl = self._controls_of(a)
         sim = self._sim
         sim.set_controls(ground_time_s=self._t_now, **ctl)
         k = self._k + 1
@@ -650,8 +655,8 @@ class MDEPEnv(gym.Env):
         self._controls = {**self._controls, **ctl}
         row = self._hist[k]
         row[: _H_SPEC] = (st.t_s, st.q_m, st.beta, st.gamma, t_k, t_pk, st.power_W, st.components_alive)
-        spec = sim.spectrum()
-        row[_H_SPEC:] = self._bins(spec["power_W"], spec["omega_sail_rad_s"])
+        spec = sim.spectrum(copy=False)
+        bin_power(spec["power_W"], spec["omega_sail_rad_s"], self._bins_per_rad_s, row[_H_SPEC:])
         terminated = failed
         truncated = last and not terminated
         self._done = terminated or truncated
@@ -661,15 +666,6 @@ class MDEPEnv(gym.Env):
         return self._observation(), float(reward), terminated, truncated, info
 
     # ---------------------------------------------------------------- observation and info
-    def _bins(self, power_W: np.ndarray, omega_sail_rad_s: np.ndarray) -> np.ndarray:
-        """Beam power (W) in ``spectrum_bins`` equal sail-frame frequency bins over [0, w_L]."""
-        nb = self._nb
-        if not power_W.size:
-            return np.zeros(nb)
-        idx = (omega_sail_rad_s * (nb / self._w_l)).astype(np.intp)
-        np.maximum(np.minimum(idx, nb - 1, out=idx), 0, out=idx)  # (np.clip's wrapper costs more)
-        return np.bincount(idx, weights=power_W, minlength=nb)
-
     def _stop_before_telemetry(self, t_end: float) -> None:
         """Make the simulator stop just before each sail time whose light reaches the ground at a decision.
 
@@ -724,31 +720,12 @@ class MDEPEnv(gym.Env):
         t_pk = float(np.max(rows[r0 : r + 1, 7])) if self._th is not None else math.nan
         tel[: _H_SPEC] = (t, q, beta, 1.0 / math.sqrt(1.0 - beta * beta), t_k, t_pk, p_w, n_alive)
         nc = int(n_comp)
-        tel[_H_SPEC:] = self._bins(spectra[r, :nc, 0], spectra[r, :nc, 1])
+        bin_power(spectra[r, :nc, 0], spectra[r, :nc, 1], self._bins_per_rad_s, tel[_H_SPEC:])
         return tel
 
     def _observation(self) -> np.ndarray:
         row = self._telemetry_row() if self._delay else self._hist[self._k]
-        t, q, beta, gamma, tk, tp, p_w, n_alive = row[: _H_SPEC].tolist()
-        inv_t = self._inv_t_lim
-        o = self._obs
-        o[: self._n_head] = (
-            math.log(q / self._q0) * self._lq,
-            beta / self._beta_ref,
-            (gamma - 1.0) / self._g_ref,
-            self._t_now / self._t_f,
-            q / C_M_S * self._lt_ref,
-            tk * inv_t if tk == tk else 0.0,
-            tp * inv_t if tp == tp else 0.0,
-            p_w / self._p_max,
-            math.log1p(n_alive) * _INV_LN16,
-        )
-        nh, nb = self._n_head, self._nb
-        np.divide(row[_H_SPEC:], self._p_max, out=o[nh : nh + nb])
-        o[nh + nb :] = self._last_action
-        # np.clip's Python wrapper costs more than the two ufuncs
-        np.minimum(np.maximum(o, self._lo64, out=o), self._hi64, out=o)
-        return o.astype(np.float32)
+        return assemble(row, _H_SPEC, self._t_now, self._norm, self._last_action, self._lo64, self._hi64)
 
     def _info(self, st, t_k: float, t_pk: float, terms, end: bool) -> dict[str, Any]:
         thermal = self._th is not None

@@ -37,6 +37,7 @@ import math
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, fields
+from typing import NamedTuple
 
 import numpy as np
 
@@ -54,6 +55,14 @@ _FIRST_CALL_S: list[float] = []
 """Time the first Simulator of this process spent loading (or compiling) the kernel, s."""
 
 
+def _checked_control(name: str, value: float, lo: float, hi: float) -> float:
+    """``value`` as a float if finite and in [lo, hi]; else a one-line ValueError naming the control."""
+    value = float(value)
+    if not (lo <= value <= hi) or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r} is out of range; allowed [{lo}, {hi}]")
+    return value
+
+
 def first_call_s() -> float:
     """The kernel's one-time load (JIT cache) or compile time in this process, s (0 before any Simulator).
 
@@ -62,9 +71,11 @@ def first_call_s() -> float:
     return _FIRST_CALL_S[0] if _FIRST_CALL_S else 0.0
 
 
-@dataclass(frozen=True)
-class SailState:
-    """The sail at one instant of lab (sail) time.
+class SailState(NamedTuple):
+    """The sail at one instant of lab (sail) time (immutable).
+
+    A named tuple rather than a frozen dataclass: the env builds one per step, and a frozen
+    dataclass's ``__init__`` (one ``object.__setattr__`` per field) cost ~5x as much.
 
     Attributes
     ----------
@@ -409,34 +420,28 @@ class Simulator:
             focus change in a launch with a lumped tail.
         """
         g = self.state.t_s if ground_time_s is None else float(ground_time_s)
-        cur = self.controls
-        new = dict(cur)
-        for name, val, lo, hi in (("power_fraction", power_fraction, 0.0, 1.0),
-                                  ("cutoff_ratio", cutoff_ratio, 0.0, 10.0),
-                                  ("focus_ratio", focus_ratio, 1e-6, 1e6)):
-            if val is None:
-                continue
-            val = float(val)
-            if not (lo <= val <= hi) or not math.isfinite(val):
-                raise ValueError(f"{name} = {val!r} is out of range; allowed [{lo}, {hi}]")
-            new[name] = val
-        if new == cur:
+        # the env calls this every step: no dicts on the way (cur: the controls in force, as `controls`)
+        last_g, cur_p, cur_c, cur_f = self._ctrl[:, self._nctrl - 1].tolist()
+        cur_c *= self._cut_design
+        new_p = cur_p if power_fraction is None else _checked_control("power_fraction", power_fraction, 0.0, 1.0)
+        new_c = cur_c if cutoff_ratio is None else _checked_control("cutoff_ratio", cutoff_ratio, 0.0, 10.0)
+        new_f = cur_f if focus_ratio is None else _checked_control("focus_ratio", focus_ratio, 1e-6, 1e6)
+        if new_p == cur_p and new_c == cur_c and new_f == cur_f:
             return
-        if self.lumping and (new["cutoff_ratio"] != cur["cutoff_ratio"] or new["focus_ratio"] != cur["focus_ratio"]):
+        if self.lumping and (new_c != cur_c or new_f != cur_f):
             raise ValueError(
                 f"cutoff_ratio / focus_ratio: a launch with a lumped tail (solver.merge_after = "
                 f"{self.scenario.solver.merge_after}) keeps the cut-off and the focus of its scenario; allowed "
-                f"cutoff_ratio = {cur['cutoff_ratio']!r}, focus_ratio = {cur['focus_ratio']!r} (set "
+                f"cutoff_ratio = {cur_c!r}, focus_ratio = {cur_f!r} (set "
                 "solver.merge_after = 0 to move them)"
             )
-        v_now = self._st[K.S_V]
-        last_g = self._ctrl[0, self._nctrl - 1]
+        v_now = float(self._st[K.S_V])
         if g < v_now - 1e-12 * max(1.0, abs(v_now)) or g < last_g:
             raise ValueError(
                 f"ground_time_s = {g!r} is in the past of light already integrated; "
                 f"allowed >= {max(v_now, last_g)!r} s"
             )
-        row = [g, new["power_fraction"], new["cutoff_ratio"] / self._cut_design, new["focus_ratio"]]
+        row = [g, new_p, new_c / self._cut_design, new_f]
         if g == last_g:
             self._ctrl[:, self._nctrl - 1] = row
             return
@@ -575,18 +580,11 @@ class Simulator:
         st = self._st.tolist()
         q, beta = y[K.IQ], y[K.IB]
         stepped = st[K.S_NSTEP] > 0
+        # (positional: the field order of SailState)
         return SailState(
-            t_s=st[K.S_V] + q / C_M_S,
-            v_s=st[K.S_V],
-            q_m=q,
-            beta=beta,
-            gamma=1.0 / math.sqrt(1.0 - beta * beta),
-            power_W=st[K.S_PSAIL] if stepped else self._first_power(),
-            absorbed_power_W=st[K.S_HEAT],
-            force_N=st[K.S_FORCE],
-            temperature_K=st[K.S_T_NODE],
-            components_alive=int(st[K.S_NALIVE]) if stepped else 1,
-            components_created=max(int(st[K.S_NCREATED]), 1),
+            st[K.S_V] + q / C_M_S, st[K.S_V], q, beta, 1.0 / math.sqrt(1.0 - beta * beta),
+            st[K.S_PSAIL] if stepped else self._first_power(), st[K.S_HEAT], st[K.S_FORCE], st[K.S_T_NODE],
+            int(st[K.S_NALIVE]) if stepped else 1, max(int(st[K.S_NCREATED]), 1),
         )
 
     def _first_power(self) -> float:
@@ -644,10 +642,14 @@ class Simulator:
             in_flight_down_J=float(down), residual_J=float(em_t - parts),
         )
 
-    def spectrum(self) -> dict[str, np.ndarray]:
-        """Components at the sail now (left limits): lab beam power W, sail-frame frequency rad/s."""
+    def spectrum(self, copy: bool = True) -> dict[str, np.ndarray]:
+        """Components at the sail now (left limits): lab beam power W, sail-frame frequency rad/s.
+
+        ``copy=False`` returns views, valid until the next advance or reset (the env bins them at once).
+        """
         n = int(self._st[K.S_NCOMP0])
-        return {"power_W": self._smp[3, 0, :n].copy(), "omega_sail_rad_s": self._smp[4, 0, :n].copy()}
+        p, w = self._smp[3, 0, :n], self._smp[4, 0, :n]
+        return {"power_W": p.copy(), "omega_sail_rad_s": w.copy()} if copy else {"power_W": p, "omega_sail_rad_s": w}
 
     def node_records(self) -> tuple[np.ndarray, np.ndarray]:
         """Views of the nodes recorded since reset (valid until the next advance or reset).

@@ -733,9 +733,16 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
         if ground_band and npc > 0:
             g1 = v + h
             scut = max(ctrl[2, ci], 1e-300)
-            for m in range(n0 - 1):
-                w0 = lookup_W(v, 1, m, pc_g, pc_n, pc_W, npc, hint)
-                w1 = lookup_W(g1, -1, m, pc_g, pc_n, pc_W, npc, hint)
+            # the pieces and weights at the two ends are the same for every component (lookup_W, hoisted)
+            j0 = find_piece(v, 1, pc_g, npc, hint[0])
+            j1 = find_piece(g1, -1, pc_g, npc, hint[0])
+            n_j0 = pc_n[j0] if j0 >= 0 else 0
+            n_j1 = pc_n[j1] if j1 >= 0 else 0
+            wa = lagrange4(pc_g[j0, 0], pc_g[j0, 1], pc_g[j0, 2], pc_g[j0, 3], v) if n_j0 > 0 else (0.0, 0.0, 0.0, 0.0)
+            wb = lagrange4(pc_g[j1, 0], pc_g[j1, 1], pc_g[j1, 2], pc_g[j1, 3], g1) if n_j1 > 0 else (0.0, 0.0, 0.0, 0.0)
+            for m in range(min(n0 - 1, min(n_j0, n_j1))):
+                w0 = wa[0] * pc_W[j0, m, 0] + wa[1] * pc_W[j0, m, 1] + wa[2] * pc_W[j0, m, 2] + wa[3] * pc_W[j0, m, 3]
+                w1 = wb[0] * pc_W[j1, m, 0] + wb[1] * pc_W[j1, m, 1] + wb[2] * pc_W[j1, m, 2] + wb[3] * pc_W[j1, m, 3]
                 if w0 < 0.0 or w1 < 0.0:
                     continue
                 s0 = in_band(w0 * (1.0 - EPS_SIDE) / scut, gp)

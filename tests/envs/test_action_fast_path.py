@@ -21,10 +21,11 @@ def test_fast_path_returns_what_the_full_check_returns(env):
         for a in rng.uniform(-1.0, 1.0, (50, env.action_space.shape[0])).astype(dtype):
             fast = env._validate_action(a)
             full = env._validate_action(a.tolist())  # a list takes the full path
-            assert fast.dtype == full.dtype == np.float64
-            assert np.array_equal(fast, full)
+            assert type(fast) is type(full) is list
+            assert all(type(v) is float for v in fast + full)
+            assert fast == full == a.astype(np.float64).tolist()
     edge = np.array([-1.0, 1.0, 0.0], np.float32)
-    assert np.array_equal(env._validate_action(edge), edge.astype(np.float64))
+    assert env._validate_action(edge) == [-1.0, 1.0, 0.0]
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1.0000001, -1.5])
