@@ -359,6 +359,7 @@ class MDEPEnv(gym.Env):
         self._norm = normalisers(self._q0, self._lq, self._beta_ref, self._g_ref, self._t_f, self._lt_ref,
                                  self._inv_t_lim, self._p_max)
         self._bins_per_rad_s = self._nb / self._w_l
+        self._n_obs = n_obs
 
         # per-episode buffers (reused: reset clears them by resetting the counter)
         self._hist = np.zeros((self._n_steps + 1, _H_SPEC + self._nb))
@@ -725,7 +726,9 @@ class MDEPEnv(gym.Env):
 
     def _observation(self) -> np.ndarray:
         row = self._telemetry_row() if self._delay else self._hist[self._k]
-        return assemble(row, _H_SPEC, self._t_now, self._norm, self._last_action, self._lo64, self._hi64)
+        o = np.empty(self._n_obs, np.float32)  # a new array each step: callers keep observations
+        assemble(row, _H_SPEC, self._t_now, self._norm, self._last_action, self._lo64, self._hi64, o)
+        return o
 
     def _info(self, st, t_k: float, t_pk: float, terms, end: bool) -> dict[str, Any]:
         thermal = self._th is not None

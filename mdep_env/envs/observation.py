@@ -52,8 +52,11 @@ def bin_power(power_W, omega_sail_rad_s, bins_per_rad_s, out):
 
 
 @numba.njit(cache=True)
-def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi):
-    """The float32 observation of a history row (sail state in the env's row layout) at ground time ``t_now_s``.
+def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi, out):
+    """Write into ``out`` (float32) the observation of a history row (the env's row layout) at ground time ``t_now_s``.
+
+    (``out`` comes from the caller: an array allocated here and returned to Python cost ~3 us more
+    than the call itself, in boxing.)
 
     ``row[:8]`` = lab time s, q m, beta, gamma, temperature K, step peak temperature K, beam power W,
     live components; ``row[n_spec_start:]`` the spectrum bins (W). NaN temperatures (no thermal
@@ -79,7 +82,6 @@ def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi):
         o[N_HEAD + b] = row[n_spec_start + b] / norm[_P_MAX]
     for a in range(last_action.shape[0]):
         o[N_HEAD + nb + a] = last_action[a]
-    out = np.empty(n, np.float32)
     for i in range(n):
         x = o[i]
         # as np.maximum then np.minimum: a NaN stays NaN
@@ -88,4 +90,3 @@ def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi):
         if x > hi[i]:
             x = hi[i]
         out[i] = x
-    return out

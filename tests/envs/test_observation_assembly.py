@@ -78,13 +78,13 @@ def test_observation_equals_numpy_reference():
         row[n_spec:] = rng.uniform(0, 1e11, nb)  # some past p_max: clamped
         act = rng.uniform(-1, 1, na)
         t_now = rng.uniform(0, 600)
-        got = assemble(row, n_spec, t_now, norm, act, lo, hi)
+        got = np.full(lo.size, np.nan, np.float32)
+        assemble(row, n_spec, t_now, norm, act, lo, hi, got)
         want = reference_observation(row, n_spec, t_now, norm, act, lo, hi)
-        assert got.dtype == np.float32
         assert got.tobytes() == want.tobytes()
     # a NaN entry stays NaN, as np.maximum / np.minimum leave it
     row[1] = math.nan
-    got = assemble(row, n_spec, 1.0, norm, act, lo, hi)
+    assemble(row, n_spec, 1.0, norm, act, lo, hi, got)
     assert math.isnan(got[0]) and math.isnan(got[4])
 
 
