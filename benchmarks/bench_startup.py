@@ -11,6 +11,11 @@ per-round ratio baseline / this tree. One warm-up process per tree first: it fil
 the numba cache if the tree has none, which is not what a user pays after the first
 run. The solve itself is ``wall_time_s`` in the JSON; ``first_call_s`` is the kernel's
 load from the cache.
+
+Also printed: the floor any numba-compiled program pays here, a process that imports numba and
+calls one trivial ``@njit(cache=True)`` function loaded from its cache (numba's import, and its
+target context, which imports scipy.linalg when scipy is installed), against half the baseline's
+``mdep simulate --json`` time (what a 2x speed-up needs).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -42,6 +48,22 @@ def run(tree: Path, args: list[str]) -> tuple[float, dict | None]:
     return wall, (json.loads(line) if line.startswith("{") else None)
 
 
+FLOOR_SRC = """
+import numba, numpy as np
+@numba.njit(cache=True)
+def f(x):
+    return x.sum()
+f(np.ones(3))
+"""
+
+
+def floor_process(script: Path) -> float:
+    """Wall time (s) of a process that imports numba and calls one cached njit function."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, str(script)], cwd=script.parent, capture_output=True, check=True)
+    return time.perf_counter() - t0
+
+
 def quartiles(x: list[float]) -> tuple[float, float, float]:
     q = statistics.quantiles(x, n=4) if len(x) > 1 else [x[0]] * 3
     return q[0], statistics.median(x), q[2]
@@ -58,12 +80,19 @@ def main(argv: list[str] | None = None) -> int:
     for name, tree in trees.items():
         wall, _ = run(tree, COMMANDS["mdep simulate --json"][:])
         print(f"warm-up {name} ({tree}): {wall:.2f} s")
+    tmp = tempfile.TemporaryDirectory()
+    floor_script = Path(tmp.name) / "numba_floor.py"
+    floor_script.write_text(FLOOR_SRC)
+    floor_process(floor_script)  # fills its cache
+    floors: list[float] = []
     walls = {(c, t): [] for c in COMMANDS for t in trees}
     solve = {t: [] for t in trees}
     first = {t: [] for t in trees}
     for r in range(args.rounds):
         order = list(trees) if r % 2 == 0 else list(trees)[::-1]
         for cmd, cargs in COMMANDS.items():
+            if cmd == "mdep simulate --json":
+                floors.append(floor_process(floor_script))
             for t in order:
                 wall, out = run(trees[t], cargs)
                 walls[cmd, t].append(wall)
@@ -84,6 +113,11 @@ def main(argv: list[str] | None = None) -> int:
         if first[t]:
             extra = f"; first_call_s (kernel load) median {statistics.median(first[t]):.3f} s"
         print(f"wall_time_s reported by {t:9s}: median {med:.3f} s (quartiles {lo:.3f}-{hi:.3f}){extra}")
+    lo, med, hi = quartiles(floors)
+    half = statistics.median(walls["mdep simulate --json", "baseline"]) / 2
+    print(f"numba floor (import numba + one cached njit call) process wall median {med:.3f} s "
+          f"(quartiles {lo:.3f}-{hi:.3f}); half the baseline's mdep simulate: {half:.3f} s")
+    tmp.cleanup()
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 
