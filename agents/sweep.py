@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import inspect
 import json
 import shutil
 import sys
@@ -52,6 +51,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.algorithms import ALGORITHMS
 from agents.literals import parse_kwargs
 from agents.train_config import AGENT_DEFAULTS, ZOO_KEYS, load_config
 from mdep_env.yaml_input import YAMLInputError, load_yaml_file
@@ -91,6 +91,7 @@ class SweepSpec:
     train_config: Path
     env_id: str
     param_space: dict[str, Any]
+    algo: str = "ppo"
     n_timesteps: int | None = None
     num_samples: int = 1
     search_alg: dict[str, Any] | None = None
@@ -107,13 +108,12 @@ def _int(path: str, value: Any, lo: int, hi: int) -> int:
     return value
 
 
-def _hp_names() -> set[str]:
-    from stable_baselines3 import PPO
+def _hp_names(algo: str) -> set[str]:
+    """The hyper-parameters a config of algorithm ``algo`` may set (what agents.train accepts)."""
+    return set(ALGORITHMS[algo].keys) | ZOO_KEYS
 
-    return set(inspect.signature(PPO.__init__).parameters) - {"self", "env", "seed", "device"} | ZOO_KEYS
 
-
-def _param_key(key: str, hp_names: set[str]) -> str:
+def _param_key(key: str, hp_names: set[str], algo: str = "ppo") -> str:
     """A param_space key -> its canonical form (``seed`` -> ``agents.seed``), or SweepError."""
     if key == "seed":
         return SEED_KEY
@@ -123,7 +123,8 @@ def _param_key(key: str, hp_names: set[str]) -> str:
         return key
     if key not in hp_names:
         raise SweepError(
-            f"param_space.{key}: not a PPO or rl-zoo3 hyper-parameter (nor seed / agents.KEY); known {sorted(hp_names)}"
+            f"param_space.{key}: not a {ALGORITHMS[algo].class_name} or rl-zoo3 hyper-parameter (nor seed / "
+            f"agents.KEY; the train_config's algorithm is {algo}); known {sorted(hp_names)}"
         )
     return key
 
@@ -155,13 +156,15 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if not cfg.exists():
         raise SweepError(f"train_config = {data['train_config']!r}: {cfg} does not exist")
     try:
-        env_id, _, _ = load_config(cfg)
+        env_id, _, agent = load_config(cfg)
     except ValueError as exc:
         raise SweepError(f"train_config: {exc}") from None
     raw_space = data.get("param_space") or {}
     if not isinstance(raw_space, Mapping):
         raise SweepError("param_space must be a mapping of config keys to values or search-space entries")
-    names = _hp_names()
+    # the train_config's algorithm (agents.algo, or its folder's name as rl-zoo3 has it)
+    algo = agent["algo"]
+    names = _hp_names(algo)
     space = {}
     for key, val in raw_space.items():
         if isinstance(val, Mapping):
@@ -171,7 +174,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
             ((fn, args),) = val.items()
             if not isinstance(args, list) or not args:
                 raise SweepError(f"param_space.{key}.{fn} takes a non-empty list, got {args!r}")
-        space[_param_key(str(key), names)] = copy.deepcopy(val)
+        space[_param_key(str(key), names, algo)] = copy.deepcopy(val)
     ev = {**EVAL_DEFAULTS, **(data.get("evaluation") or {})}
     if set(ev) - set(EVAL_DEFAULTS):
         raise SweepError(f"unknown evaluation key(s) {sorted(set(ev) - set(EVAL_DEFAULTS))}; known {sorted(EVAL_DEFAULTS)}")
@@ -195,6 +198,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         name=str(data.get("name", p.stem)),
         train_config=cfg,
         env_id=env_id,
+        algo=algo,
         param_space=space,
         n_timesteps=n_ts,
         num_samples=_int("num_samples", data.get("num_samples", 1), 1, 1_000_000),
@@ -236,6 +240,8 @@ def trial_config(spec: SweepSpec, params: Mapping[str, Any]) -> dict[str, Any]:
     hp = data[spec.env_id]
     agents = data.setdefault("agents", {}) or {}
     data["agents"] = agents
+    # the trial's YAML lives in its run folder, whose name is no algorithm: say it
+    agents["algo"] = spec.algo
     if spec.n_timesteps is not None:
         hp["n_timesteps"] = spec.n_timesteps
     for key, val in params.items():

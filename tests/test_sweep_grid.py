@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -188,3 +189,26 @@ def test_cutoff_grid_file_is_the_cutoff_study():
     assert [r.overrides["ground_mirror.cutoff_ratio"] for r in rows] == list(wc[[0, 6]])
     assert [r.delta_v_over_c for r in rows] == list(ref["delta_v_over_c"])
     assert [r.peak_temperature_K for r in rows] == list(ref["peak_T_K"])
+
+
+def test_sweep_trains_the_train_configs_algorithm(tmp_path):
+    """A SAC config named by its folder (configs/sac/): its keys are the swept ones, and the trial trains SAC."""
+    from agents import sweep as asweep
+
+    folder = tmp_path / "sac"
+    folder.mkdir()
+    shutil.copy(ROOT / "configs" / "sac" / "smoke.yaml", folder / "smoke.yaml")  # no agents.algo: the folder says
+    base = {"train_config": str(folder / "smoke.yaml"), "evaluation": {"episodes": 1, "every": 10**9}}
+    p = _write(tmp_path, {**base, "param_space": {"n_epochs": 3}}, "bad.yaml")
+    with pytest.raises(asweep.SweepError, match=r"param_space.n_epochs: not a SAC or rl-zoo3 hyper-parameter"):
+        asweep.load_sweep(p)
+    spec = asweep.load_sweep(_write(tmp_path, {**base, "param_space": {"tau": 0.01, "seed": 1}}, "ok.yaml"))
+    assert spec.algo == "sac"
+    data = asweep.trial_config(spec, {"tau": 0.01, "agents.seed": 1})
+    assert data["agents"]["algo"] == "sac" and data["MDEP-v0"]["tau"] == 0.01
+    reports = []
+    final = asweep.run_trial(spec, {"tau": 0.01, "agents.seed": 1}, tmp_path / "trial",
+                             lambda m, f: reports.append(m))
+    meta = json.loads((tmp_path / "trial" / "meta.json").read_text())
+    assert meta["algo"] == "sac" and meta["timesteps"] >= 300
+    assert final["final"] and final["episodes"] == 1 and reports[-1] is final
