@@ -193,9 +193,21 @@ def _learning_curves(groups: dict[str, list[Path]], env_id: str, out: Path) -> P
 
 
 def evaluate_task(
-    env_id: str, seeds: list[int], runs_dir: Path, include: list[str] | None = None, verbose: bool = True
+    env_id: str, seeds: list[int], runs_dir: Path, include: list[str] | None = None, verbose: bool = True,
+    keep: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Every controller of a task on ``seeds``; the per-policy summaries (see the module docstring)."""
+    """Every controller of a task on ``seeds``; the per-policy summaries (see the module docstring).
+
+    ``keep``: this task's results of an earlier run on the same seeds. Its rows that this run does not
+    evaluate (baselines left out by ``include``, learned groups whose runs are not in ``runs_dir``)
+    are carried over, and the baselines among them count when the best baseline is chosen (the paired
+    differences read their stored per-episode safe scores).
+    """
+    if keep is not None and keep.get("_meta", {}).get("seeds") != [seeds[0], seeds[-1]]:
+        raise ValueError(
+            f"{env_id}: the kept results are of seeds {keep.get('_meta', {}).get('seeds')}, this run's "
+            f"[{seeds[0]}, {seeds[-1]}]; allowed: the same seeds"
+        )
     import mdep_env  # noqa: F401
     from agents.controllers.learned import LearnedPolicy
     from agents.controllers.oracle import load_cache, oracle_episode
@@ -227,6 +239,9 @@ def evaluate_task(
             print(
                 env_id, name, {k: res[name][k] for k in ("delta_v_mean", "violations", "safe_score_mean")}, flush=True
             )
+    for k, v in (keep or {}).items():
+        if k not in res and k != "_meta" and not v.get("learned"):
+            res[k] = v
     free = {k: v for k, v in res.items() if not v["privileged"] and not v["learned"]}
     best_free = max(
         (k for k, v in free.items() if not v["model_based"]), key=lambda k: free[k]["safe_score_mean"], default=None
@@ -289,6 +304,10 @@ def evaluate_task(
             "path": str(SHIPPED[env_id]),
         }
     env.close()
+    evaluated_groups = set(_training_runs(runs_dir, env_id))
+    for k, v in (keep or {}).items():
+        if k not in res and k != "_meta" and v.get("learned") and k.split("/")[0] not in evaluated_groups:
+            res[k] = v
     res["_meta"] = {**res_meta, "seeds": [seeds[0], seeds[-1]], "oracle_delta_v": [oracle[s] for s in seeds]}
     return res
 
@@ -421,6 +440,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--update", action="store_true", help="keep the other tasks of an existing DIR/results.json (replace these)"
     )
+    ap.add_argument(
+        "--keep", action="store_true",
+        help="with --update: also keep these tasks' rows this run does not evaluate (baselines left out by "
+        "--policies, learned groups not in --runs); the seeds must be the same",
+    )
     a = ap.parse_args(argv)
     tasks = list(TASKS) if a.tasks == ["all"] else a.tasks
     for t in tasks:
@@ -432,13 +456,21 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--seed-offset = {a.seed_offset} is out of range; allowed >= 10000 (held-out seeds)")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    if a.keep and not a.update:
+        ap.error("--keep needs --update (it keeps rows of DIR/results.json)")
     results = {}
+    earlier = {}
     if a.update and (out / "results.json").exists():
-        results = {k: v for k, v in json.loads((out / "results.json").read_text()).items() if k not in tasks}
+        earlier = json.loads((out / "results.json").read_text())
+        results = {k: v for k, v in earlier.items() if k not in tasks}
     t0 = time.time()
     for t in tasks:
         seeds = list(range(a.seed_offset, a.seed_offset + a.episodes)) if TASKS[t].randomized else [a.seed_offset]
-        results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies)
+        kept = earlier.get(t) if a.keep else None
+        if kept is not None and kept.get("_meta", {}).get("seeds") != [seeds[0], seeds[-1]]:
+            ap.error(f"--keep: {out}/results.json holds {t} for seeds {kept.get('_meta', {}).get('seeds')}, "
+                     f"this run is for [{seeds[0]}, {seeds[-1]}]; allowed: the same --seed-offset and --episodes")
+        results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies, keep=kept)
         results = {k: results[k] for k in TASKS if k in results}  # tables in the tasks' order
         _learning_curves(_training_runs(Path(a.runs), t), t, out)
         _oracle_convergence(t, seeds, out)

@@ -147,3 +147,50 @@ def test_benchmark_end_to_end_with_a_cached_oracle(tmp_path, monkeypatch):
     )
     assert dep["safe_score_mean"] == pytest.approx(dep["delta_v_mean"] / 0.0531)
     assert (out / "results.md").exists() and (out / "safe_scores.png").exists()
+
+
+def test_benchmark_keep_carries_rows_not_evaluated(tmp_path, monkeypatch, capsys):
+    """--update --keep: rows left out by --policies, and learned groups whose runs are not in --runs, stay."""
+    from agents import benchmark
+    from agents.controllers import oracle
+
+    monkeypatch.setattr(oracle, "CACHE_DIR", tmp_path / "cache")
+    (tmp_path / "cache").mkdir()
+    (tmp_path / "cache" / "MDEP-v0.json").write_text(
+        json.dumps({"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}})
+    )
+
+    def two(env_id):
+        from agents.controllers.constant import Constant
+
+        return {"full": lambda: Constant(1.0, 1.0), "half": lambda: Constant(0.5, 1.0)}
+
+    monkeypatch.setattr(benchmark, "baselines", two)
+    out = tmp_path / "out"
+    base = ["--tasks", "MDEP-v0", "--episodes", "1", "--out", str(out), "--runs", str(tmp_path / "none")]
+    assert benchmark.main(base) == 0
+    first = json.loads((out / "results.json").read_text())
+    ghost = {"privileged": False, "learned": True, "model_based": False, "delta_v_mean": 0.01, "violations": 0,
+             "safe_score_mean": 0.2, "episodes": 1}
+    first["MDEP-v0"]["ghost"] = {**ghost, "aggregate": True}
+    first["MDEP-v0"]["ghost/ghost_s0"] = {**ghost, "aggregate": False}
+    (out / "results.json").write_text(json.dumps(first))
+    best = first["MDEP-v0"]["_meta"]["best_model_free_baseline"]
+    other = ({"full", "half"} - {best}).pop()
+
+    assert benchmark.main([*base, "--policies", other, "--update", "--keep"]) == 0
+    again = json.loads((out / "results.json").read_text())["MDEP-v0"]
+    assert again[best] == first["MDEP-v0"][best]  # kept, not re-run
+    assert again[other]["safe_score_mean"] == first["MDEP-v0"][other]["safe_score_mean"]  # re-run, same episode
+    assert again["_meta"]["best_model_free_baseline"] == best  # chosen across kept and new rows
+    assert again["ghost"] == first["MDEP-v0"]["ghost"] and "ghost/ghost_s0" in again
+
+    assert benchmark.main([*base, "--policies", other, "--update"]) == 0  # without --keep: replaced
+    assert set(json.loads((out / "results.json").read_text())["MDEP-v0"]) == {"oracle", other, "_meta"}
+
+    for argv in ([*base, "--keep"], [*base, "--seed-offset", "10001", "--update", "--keep"]):
+        with pytest.raises(SystemExit) as e:
+            benchmark.main(argv)
+        assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "--keep needs --update" in err and "holds MDEP-v0 for seeds [10000, 10000]" in err
