@@ -192,6 +192,15 @@ def _learning_curves(groups: dict[str, list[Path]], env_id: str, out: Path) -> P
     return p
 
 
+def _kept_seeds_differ(env_id: str, keep: dict[str, Any] | None, seeds: list[int]) -> str | None:
+    """Why ``keep`` cannot be carried into a run on ``seeds`` (None if it can)."""
+    held = None if keep is None else keep.get("_meta", {}).get("seeds")
+    if keep is None or held == [seeds[0], seeds[-1]]:
+        return None
+    return (f"the kept results.json holds {env_id} for seeds {held}, this run is for [{seeds[0]}, {seeds[-1]}]; "
+            "allowed: the same seeds")
+
+
 def evaluate_task(
     env_id: str, seeds: list[int], runs_dir: Path, include: list[str] | None = None, verbose: bool = True,
     keep: dict[str, Any] | None = None,
@@ -203,11 +212,9 @@ def evaluate_task(
     are carried over, and the baselines among them count when the best baseline is chosen (the paired
     differences read their stored per-episode safe scores).
     """
-    if keep is not None and keep.get("_meta", {}).get("seeds") != [seeds[0], seeds[-1]]:
-        raise ValueError(
-            f"{env_id}: the kept results are of seeds {keep.get('_meta', {}).get('seeds')}, this run's "
-            f"[{seeds[0]}, {seeds[-1]}]; allowed: the same seeds"
-        )
+    why = _kept_seeds_differ(env_id, keep, seeds)
+    if why:
+        raise ValueError(why)
     import mdep_env  # noqa: F401
     from agents.controllers.learned import LearnedPolicy
     from agents.controllers.oracle import load_cache, oracle_episode
@@ -467,9 +474,9 @@ def main(argv: list[str] | None = None) -> int:
     for t in tasks:
         seeds = list(range(a.seed_offset, a.seed_offset + a.episodes)) if TASKS[t].randomized else [a.seed_offset]
         kept = earlier.get(t) if a.keep else None
-        if kept is not None and kept.get("_meta", {}).get("seeds") != [seeds[0], seeds[-1]]:
-            ap.error(f"--keep: {out}/results.json holds {t} for seeds {kept.get('_meta', {}).get('seeds')}, "
-                     f"this run is for [{seeds[0]}, {seeds[-1]}]; allowed: the same --seed-offset and --episodes")
+        why = _kept_seeds_differ(t, kept, seeds)
+        if why:
+            ap.error(f"--keep ({out}/results.json): {why} (the same --seed-offset and --episodes)")
         results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies, keep=kept)
         results = {k: results[k] for k in TASKS if k in results}  # tables in the tasks' order
         _learning_curves(_training_runs(Path(a.runs), t), t, out)

@@ -59,13 +59,14 @@ def score_runs(env_id: str, run_dirs: list[Path], seeds: list[int]) -> list[dict
     return rows
 
 
+def _key(row: dict[str, Any]) -> tuple[int, float]:
+    """The ranking of a row: fewer violations first, then the higher mean safe Delta v/c."""
+    return (row["violations"], -row["safe_delta_v_mean"])
+
+
 def select(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The row with the fewest violations, ties broken by the higher mean safe Delta v/c."""
-    return min(rows, key=lambda r: (r["violations"], -r["safe_delta_v_mean"]))
-
-
-def _key(row: dict[str, Any]) -> tuple[int, float]:
-    return (row["violations"], -row["safe_delta_v_mean"])
+    return min(rows, key=_key)
 
 
 def replaces(best: dict[str, Any], shipped: dict[str, Any] | None) -> bool:

@@ -113,7 +113,7 @@ def _hp_names(algo: str) -> set[str]:
     return set(ALGORITHMS[algo].keys) | ZOO_KEYS
 
 
-def _param_key(key: str, hp_names: set[str], algo: str = "ppo") -> str:
+def _param_key(key: str, algo: str) -> str:
     """A param_space key -> its canonical form (``seed`` -> ``agents.seed``), or SweepError."""
     if key == "seed":
         return SEED_KEY
@@ -121,6 +121,7 @@ def _param_key(key: str, hp_names: set[str], algo: str = "ppo") -> str:
         if key[7:] not in AGENT_DEFAULTS:
             raise SweepError(f"param_space.{key}: unknown agents setting; known {sorted(AGENT_DEFAULTS)}")
         return key
+    hp_names = _hp_names(algo)
     if key not in hp_names:
         raise SweepError(
             f"param_space.{key}: not a {ALGORITHMS[algo].class_name} or rl-zoo3 hyper-parameter (nor seed / "
@@ -164,7 +165,6 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise SweepError("param_space must be a mapping of config keys to values or search-space entries")
     # the train_config's algorithm (agents.algo, or its folder's name as rl-zoo3 has it)
     algo = agent["algo"]
-    names = _hp_names(algo)
     space = {}
     for key, val in raw_space.items():
         if isinstance(val, Mapping):
@@ -174,7 +174,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
             ((fn, args),) = val.items()
             if not isinstance(args, list) or not args:
                 raise SweepError(f"param_space.{key}.{fn} takes a non-empty list, got {args!r}")
-        space[_param_key(str(key), names, algo)] = copy.deepcopy(val)
+        space[_param_key(str(key), algo)] = copy.deepcopy(val)
     ev = {**EVAL_DEFAULTS, **(data.get("evaluation") or {})}
     if set(ev) - set(EVAL_DEFAULTS):
         raise SweepError(f"unknown evaluation key(s) {sorted(set(ev) - set(EVAL_DEFAULTS))}; known {sorted(EVAL_DEFAULTS)}")

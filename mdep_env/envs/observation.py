@@ -51,6 +51,17 @@ def bin_power(power_W, omega_sail_rad_s, bins_per_rad_s, out):
         out[k] += power_W[i]
 
 
+@numba.njit(cache=True, inline="always")
+def _put(out, i, x, lo, hi):
+    """``out[i]`` = ``x`` clamped to [lo[i], hi[i]] in float64, then cast (as np.maximum then np.minimum:
+    a NaN stays NaN)."""
+    if x < lo[i]:
+        x = lo[i]
+    if x > hi[i]:
+        x = hi[i]
+    out[i] = x
+
+
 @numba.njit(cache=True)
 def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi, out):
     """Write into ``out`` (float32) the observation of a history row (the env's row layout) at ground time ``t_now_s``.
@@ -63,30 +74,20 @@ def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi, out):
     model, nothing heard) read 0. Every entry is clamped to [lo, hi].
     """
     nb = row.shape[0] - n_spec_start
-    n = N_HEAD + nb + last_action.shape[0]
-    o = np.empty(n, np.float64)
     q = row[1]
     tk = row[4]
     tp = row[5]
     inv_t = norm[_INV_T]
-    o[0] = math.log(q / norm[_Q0]) * norm[_LQ]
-    o[1] = row[2] / norm[_BETA_REF]
-    o[2] = (row[3] - 1.0) / norm[_G_REF]
-    o[3] = t_now_s / norm[_T_F]
-    o[4] = q / C_M_S * norm[_LT_REF]
-    o[5] = tk * inv_t if tk == tk else 0.0
-    o[6] = tp * inv_t if tp == tp else 0.0
-    o[7] = row[6] / norm[_P_MAX]
-    o[8] = math.log1p(row[7]) * INV_LN16
+    _put(out, 0, math.log(q / norm[_Q0]) * norm[_LQ], lo, hi)
+    _put(out, 1, row[2] / norm[_BETA_REF], lo, hi)
+    _put(out, 2, (row[3] - 1.0) / norm[_G_REF], lo, hi)
+    _put(out, 3, t_now_s / norm[_T_F], lo, hi)
+    _put(out, 4, q / C_M_S * norm[_LT_REF], lo, hi)
+    _put(out, 5, tk * inv_t if tk == tk else 0.0, lo, hi)
+    _put(out, 6, tp * inv_t if tp == tp else 0.0, lo, hi)
+    _put(out, 7, row[6] / norm[_P_MAX], lo, hi)
+    _put(out, 8, math.log1p(row[7]) * INV_LN16, lo, hi)
     for b in range(nb):
-        o[N_HEAD + b] = row[n_spec_start + b] / norm[_P_MAX]
+        _put(out, N_HEAD + b, row[n_spec_start + b] / norm[_P_MAX], lo, hi)
     for a in range(last_action.shape[0]):
-        o[N_HEAD + nb + a] = last_action[a]
-    for i in range(n):
-        x = o[i]
-        # as np.maximum then np.minimum: a NaN stays NaN
-        if x < lo[i]:
-            x = lo[i]
-        if x > hi[i]:
-            x = hi[i]
-        out[i] = x
+        _put(out, N_HEAD + nb + a, last_action[a], lo, hi)

@@ -412,13 +412,18 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab,
 
 
 @numba.njit(cache=True, inline="always")
+def piece_value(wts, pc, j, m):
+    """Component ``m`` of piece ``j`` of a history channel ``pc`` at the point of the Lagrange weights ``wts``."""
+    return wts[0] * pc[j, m, 0] + wts[1] * pc[j, m, 1] + wts[2] * pc[j, m, 2] + wts[3] * pc[j, m, 3]
+
+
+@numba.njit(cache=True, inline="always")
 def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     """Lab frequency of ground-arrival component ``m`` at ground time ``g`` (-1 if absent)."""
     j = find_piece(g, side, pc_g, npc, hint[0])
     if j < 0 or m >= pc_n[j]:
         return -1.0
-    wts = lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g)
-    return wts[0] * pc_W[j, m, 0] + wts[1] * pc_W[j, m, 1] + wts[2] * pc_W[j, m, 2] + wts[3] * pc_W[j, m, 3]
+    return piece_value(lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g), pc_W, j, m)
 
 
 @numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its ~30 array arguments
@@ -741,8 +746,8 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
             wa = lagrange4(pc_g[j0, 0], pc_g[j0, 1], pc_g[j0, 2], pc_g[j0, 3], v) if n_j0 > 0 else (0.0, 0.0, 0.0, 0.0)
             wb = lagrange4(pc_g[j1, 0], pc_g[j1, 1], pc_g[j1, 2], pc_g[j1, 3], g1) if n_j1 > 0 else (0.0, 0.0, 0.0, 0.0)
             for m in range(min(n0 - 1, min(n_j0, n_j1))):
-                w0 = wa[0] * pc_W[j0, m, 0] + wa[1] * pc_W[j0, m, 1] + wa[2] * pc_W[j0, m, 2] + wa[3] * pc_W[j0, m, 3]
-                w1 = wb[0] * pc_W[j1, m, 0] + wb[1] * pc_W[j1, m, 1] + wb[2] * pc_W[j1, m, 2] + wb[3] * pc_W[j1, m, 3]
+                w0 = piece_value(wa, pc_W, j0, m)
+                w1 = piece_value(wb, pc_W, j1, m)
                 if w0 < 0.0 or w1 < 0.0:
                     continue
                 s0 = in_band(w0 * (1.0 - EPS_SIDE) / scut, gp)
