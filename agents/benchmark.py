@@ -348,6 +348,10 @@ def markdown(results: dict[str, Any]) -> str:
             pd = v.get(f"paired_vs_{best}") if best else None
             pds = f"{pd['point']:+.3f} {_fmt_iv(pd)} (wins {pd['win_fraction']:.0%})" if pd else ""
             cpu = v.get("cpu_s_per_decision")
+            if v.get("aggregate"):
+                # a group's compute per decision: the mean over its training runs' rows
+                run_cpu = [r["cpu_s_per_decision"] for n, r in res.items() if n.startswith(f"{k}/")]
+                cpu = float(np.mean(run_cpu)) if run_cpu else None
             iqms = f"{iqm['point']:.3f} {_fmt_iv(iqm)}" if iqm else ""
             seeds_txt = f" (seeds: {v['training_seeds']})" if v.get("training_seeds") else ""
             cpus = "" if cpu is None else f"{cpu:.2g}"

@@ -102,6 +102,22 @@ def test_summary_scores_a_violation_zero():
     json.dumps(res)
 
 
+def test_markdown_gives_a_group_the_mean_compute_of_its_runs():
+    from agents.benchmark import markdown
+
+    base = {"privileged": False, "learned": True, "model_based": False, "delta_v_mean": 0.05, "violations": 0}
+    res = {
+        "T": {
+            "g": {**base, "aggregate": True, "training_seeds": 2, "safe_score_mean": 0.5, "episodes": 4},
+            "g/g_s0": {**base, "aggregate": False, "safe_score_mean": 0.4, "episodes": 2, "cpu_s_per_decision": 0.002},
+            "g/g_s1": {**base, "aggregate": False, "safe_score_mean": 0.6, "episodes": 2, "cpu_s_per_decision": 0.004},
+            "_meta": {"seeds": [1, 2]},
+        }
+    }
+    row = next(line for line in markdown(res).splitlines() if line.startswith("| g (seeds: 2)"))
+    assert row.rstrip().endswith("| 0.003 |")
+
+
 def test_benchmark_cli_rejects_bad_arguments(capsys):
     from agents.benchmark import main
 
