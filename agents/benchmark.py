@@ -142,7 +142,21 @@ def _training_runs(runs_dir: Path, env_id: str) -> dict[str, list[Path]]:
     return groups
 
 
-def _learning_curves(groups: dict[str, list[Path]], env_id: str, out: Path) -> Path | None:
+def _learning_curve(run_dir: Path) -> dict[str, list[float]] | None:
+    """A run's EvalCallback curve (``evaluations.npz``): env steps and the mean evaluation return."""
+    ev = run_dir / "evaluations.npz"
+    if not ev.exists():
+        return None
+    z = np.load(ev)
+    return {"timesteps": [int(t) for t in z["timesteps"]], "eval_return_mean": z["results"].mean(axis=1).tolist()}
+
+
+def _learning_curves(res: dict[str, Any], env_id: str, out: Path) -> Path | None:
+    """Every learned group's curves across its seeds (IQM and its 95 % band), from the runs' rows.
+
+    The curves are read from ``res`` (each run's ``learning_curve``), not from the run folders,
+    so that rows kept by ``--update --keep`` keep their curves when the folders are gone.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -150,32 +164,21 @@ def _learning_curves(groups: dict[str, list[Path]], env_id: str, out: Path) -> P
 
     fig, ax = plt.subplots(figsize=(7, 4))
     drawn = False
-    for i, (name, dirs) in enumerate(groups.items()):
-        curves = []
-        for d in dirs:
-            ev = d / "evaluations.npz"
-            if ev.exists():
-                z = np.load(ev)
-                curves.append((z["timesteps"], z["results"].mean(axis=1)))
+    groups = [k for k, v in res.items() if k != "_meta" and v.get("learned") and v.get("aggregate")]
+    for i, name in enumerate(groups):
+        curves = [
+            v["learning_curve"]
+            for k, v in res.items()
+            if k.startswith(f"{name}/") and v.get("learning_curve") and v["learning_curve"]["timesteps"]
+        ]
         if not curves:
             continue
-        n = min(len(c[0]) for c in curves)
-        if n == 0:
-            continue
-        x = curves[0][0][:n]
-        y = np.stack([c[1][:n] for c in curves])
-        lo, hi = [], []
-        for j in range(n):
-            iv = iqm_interval(y[:, j])
-            lo.append(iv.low)
-            hi.append(iv.high)
-        ax.plot(
-            x,
-            [iqm_interval(y[:, j]).point for j in range(n)],
-            color=f"C{i}",
-            label=f"{name} (IQM of {len(curves)} seeds)",
-        )
-        ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.25)
+        n = min(len(c["timesteps"]) for c in curves)
+        x = curves[0]["timesteps"][:n]
+        y = np.array([c["eval_return_mean"][:n] for c in curves])
+        ivs = [iqm_interval(y[:, j]) for j in range(n)]
+        ax.plot(x, [iv.point for iv in ivs], color=f"C{i % 10}", label=f"{name} (IQM of {len(curves)} seeds)")
+        ax.fill_between(x, [iv.low for iv in ivs], [iv.high for iv in ivs], color=f"C{i % 10}", alpha=0.25)
         drawn = True
     if not drawn:
         plt.close(fig)
@@ -271,6 +274,7 @@ def evaluate_task(
                 "train_steps": meta.get("timesteps"),
                 "train_wall_s": meta.get("wall_time_s"),
                 "aggregate": False,
+                "learning_curve": _learning_curve(d),
             }
             per_run.append(s["safe_score_mean"])
             per_ep.append(s["safe_scores"])
@@ -350,7 +354,11 @@ def markdown(results: dict[str, Any]) -> str:
             cpu = v.get("cpu_s_per_decision")
             if v.get("aggregate"):
                 # a group's compute per decision: the mean over its training runs' rows
-                run_cpu = [r["cpu_s_per_decision"] for n, r in res.items() if n.startswith(f"{k}/")]
+                run_cpu = [
+                    r["cpu_s_per_decision"]
+                    for n, r in res.items()
+                    if n.startswith(f"{k}/") and r.get("cpu_s_per_decision") is not None
+                ]
                 cpu = float(np.mean(run_cpu)) if run_cpu else None
             iqms = f"{iqm['point']:.3f} {_fmt_iv(iqm)}" if iqm else ""
             seeds_txt = f" (seeds: {v['training_seeds']})" if v.get("training_seeds") else ""
@@ -483,7 +491,7 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"--keep ({out}/results.json): {why} (the same --seed-offset and --episodes)")
         results[t] = evaluate_task(t, seeds, Path(a.runs), a.policies, keep=kept)
         results = {k: results[k] for k in TASKS if k in results}  # tables in the tasks' order
-        _learning_curves(_training_runs(Path(a.runs), t), t, out)
+        _learning_curves(results[t], t, out)
         _oracle_convergence(t, seeds, out)
     (out / "results.json").write_text(json.dumps(results, indent=1))
     (out / "results.md").write_text(markdown(results))

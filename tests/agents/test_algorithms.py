@@ -241,6 +241,9 @@ def test_benchmark_and_evaluate_run_each_algorithm(runs, tmp_path, monkeypatch, 
         row = res[f"{a}_smoke"]
         assert row["learned"] and row["algo"] == a and row["training_seeds"] == 1 and row["episodes"] == 1
         assert np.isfinite(row["safe_score_mean"])
+        z = np.load(runs[a] / "evaluations.npz")  # the run's curve travels in its row
+        assert res[f"{a}_smoke/{a}_smoke_s0"]["learning_curve"]["timesteps"] == z["timesteps"].tolist()
+    assert (out / "learning_curves_MDEP-v0.png").exists()
 
     # agents.evaluate reads the same folders (PPOPolicy) and acts as LearnedPolicy does on the same observations
     specs = [f"{a}:{runs[a]}" for a in ALGOS]

@@ -189,7 +189,8 @@ def test_benchmark_keep_carries_rows_not_evaluated(tmp_path, monkeypatch, capsys
     ghost = {"privileged": False, "learned": True, "model_based": False, "delta_v_mean": 0.01, "violations": 0,
              "safe_score_mean": 0.2, "episodes": 1}
     first["MDEP-v0"]["ghost"] = {**ghost, "aggregate": True}
-    first["MDEP-v0"]["ghost/ghost_s0"] = {**ghost, "aggregate": False}
+    curve = {"timesteps": [0, 10], "eval_return_mean": [0.1, 0.2]}
+    first["MDEP-v0"]["ghost/ghost_s0"] = {**ghost, "aggregate": False, "learning_curve": curve}
     (out / "results.json").write_text(json.dumps(first))
     best = first["MDEP-v0"]["_meta"]["best_model_free_baseline"]
     other = ({"full", "half"} - {best}).pop()
@@ -199,7 +200,8 @@ def test_benchmark_keep_carries_rows_not_evaluated(tmp_path, monkeypatch, capsys
     assert again[best] == first["MDEP-v0"][best]  # kept, not re-run
     assert again[other]["safe_score_mean"] == first["MDEP-v0"][other]["safe_score_mean"]  # re-run, same episode
     assert again["_meta"]["best_model_free_baseline"] == best  # chosen across kept and new rows
-    assert again["ghost"] == first["MDEP-v0"]["ghost"] and "ghost/ghost_s0" in again
+    assert again["ghost"] == first["MDEP-v0"]["ghost"] and again["ghost/ghost_s0"]["learning_curve"] == curve
+    assert (out / "learning_curves_MDEP-v0.png").exists()  # drawn from the kept run's row: its folder is gone
 
     assert benchmark.main([*base, "--policies", other, "--update"]) == 0  # without --keep: replaced
     assert set(json.loads((out / "results.json").read_text())["MDEP-v0"]) == {"oracle", other, "_meta"}
