@@ -447,6 +447,7 @@ def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None
 
 
 def main(argv: list[str] | None = None) -> int:
+    from agents.controllers.learned import use_one_torch_thread
     from mdep_env.envs.tasks import TASKS
 
     ap = argparse.ArgumentParser(description="run the benchmark on held-out seeds")
@@ -465,6 +466,7 @@ def main(argv: list[str] | None = None) -> int:
         "--policies, learned groups not in --runs); the seeds must be the same",
     )
     a = ap.parse_args(argv)
+    use_one_torch_thread()
     tasks = list(TASKS) if a.tasks == ["all"] else a.tasks
     for t in tasks:
         if t not in TASKS:

@@ -228,6 +228,7 @@ def evaluate(
 
 
 def main(argv: list[str] | None = None) -> int:
+    from agents.controllers.learned import use_one_torch_thread
     from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int
 
     ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0])
@@ -246,6 +247,7 @@ def main(argv: list[str] | None = None) -> int:
         raise UsageError(f"--env-kwargs is not JSON ({exc}); allowed a JSON object") from None
     if kw is not None and not isinstance(kw, dict):
         raise UsageError(f"--env-kwargs must be a JSON object, got {type(kw).__name__}")
+    use_one_torch_thread()
     results, _ = evaluate(
         a.policies, a.episodes, a.scenarios, a.out, kw, figures=not a.no_figures, seed_offset=a.seed_offset
     )

@@ -83,6 +83,7 @@ def _seed_range(text: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from agents.controllers.learned import use_one_torch_thread
     from mdep_env.envs.tasks import TASKS
 
     ap = ArgumentParser(prog="python -m agents.selection", description="choose and ship a task's policy")
@@ -93,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ship", default=None, help="copy the chosen run here (model, statistics, checksums)")
     ap.add_argument("--force", action="store_true", help="replace a shipped policy at --ship even if it scores better")
     a = ap.parse_args(argv)
+    use_one_torch_thread()
     try:
         seeds = _seed_range(a.seeds)
     except ValueError as e:

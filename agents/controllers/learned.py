@@ -144,6 +144,21 @@ def run_algo(run_dir: str | Path, cfg: dict[str, Any] | None = None) -> str:
     return next(iter(names.values()), "ppo")
 
 
+def use_one_torch_thread() -> None:
+    """Run torch on one thread in this process, for policies that act on one observation at a time.
+
+    A batch of one gains nothing from intra-op threads, and when the other cores are busy their
+    spin-waits multiply the cost of a decision (a RecurrentPPO decision took 24 ms of CPU on two
+    threads and 1.2 ms on one, both cores busy; ``benchmarks/bench_act_threads.py``). The
+    evaluating commands (agents.benchmark, agents.evaluate, agents.selection) call it, as
+    agents.train and agents.distill set one thread for training. It changes a process-wide torch
+    setting, so library code does not call it on its own: call it in a loop of your own.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+
+
 class SB3Actor:
     """A loaded SB3 model acting on one env's raw observations, as it did in training.
 
