@@ -148,8 +148,9 @@ def use_one_torch_thread() -> None:
     """Run torch on one thread in this process, for policies that act on one observation at a time.
 
     A batch of one gains nothing from intra-op threads, and when the other cores are busy their
-    spin-waits multiply the cost of a decision (a RecurrentPPO decision took 24 ms of CPU on two
-    threads and 1.2 ms on one, both cores busy; ``benchmarks/bench_act_threads.py``). The
+    spin-waits multiply the cost of a decision: a RecurrentPPO decision took 23 ms of CPU on two
+    threads and 0.75 ms on one next to a training on the other core, 2.3 x on an idle machine
+    (``benchmarks/bench_act_threads.py``). The
     evaluating commands (agents.benchmark, agents.evaluate, agents.selection) call it, as
     agents.train and agents.distill set one thread for training. It changes a process-wide torch
     setting, so library code does not call it on its own: call it in a loop of your own.

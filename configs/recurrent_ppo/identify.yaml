@@ -4,9 +4,9 @@
 # -20 x the excess of the step's true peak over 0.98 T_limit; the first step past T_limit ends the episode
 # and takes back everything it earned plus 0.5). One 64-unit LSTM for the actor and one for the critic
 # (sb3-contrib's default enable_critic_lstm), then 64-unit heads.
-# 3 training seeds (0-2), 250k steps each. Measured 63 env steps per CPU-second, updates included
-# (27 per wall-second on the shared, loaded machine; benchmarks/bench_algorithms.py, docs/training.md):
-# about 66 CPU-min per seed, 2-3 h wall when the machine is as loaded as it was:
+# 3 training seeds (0-2), 250k steps each: 1,129-1,244 s wall per seed on 2026-12-22 next to another
+# training (benchmarks/bench_algorithms.py: 164 steps per CPU-second; docs/training.md). Results:
+# docs/benchmark.md.
 #   for s in 0 1 2; do nice -n 5 python -m agents.train --config configs/recurrent_ppo/identify.yaml --seed $s \
 #       --out runs/recurrent_ppo_identify_s$s --no-progress; done
 MDEP-Identify-v0:

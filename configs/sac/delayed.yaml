@@ -7,9 +7,9 @@
 # Replay buffer as large as the run (nothing is forgotten). 4 envs, 2 gradient steps per vector step (one
 # per 2 env steps): an SB3 SAC gradient step costs 15-30 ms of CPU here at 64-128 units (43-53 ms at
 # 256), 10-20 times an env step (1.3-1.4 ms; benchmarks/bench_sac_update.py), so the updates set the pace.
-# 3 training seeds (0-2), 150k steps each. Measured 67 env steps per CPU-second after the warm-up
-# (26 per wall-second on the shared, loaded machine; benchmarks/bench_algorithms.py, docs/training.md):
-# about 36 CPU-min per seed, 1.5-2.5 h wall when the machine is as loaded as it was:
+# 3 training seeds (0-2), 150k steps each: 2,203-3,624 s wall per seed on 2026-12-18 (the loaded machine,
+# before the env speed-up); benchmarks/bench_algorithms.py now gives 128 steps per CPU-second, 19 CPU-min
+# per seed (docs/training.md). Results: docs/benchmark.md.
 #   for s in 0 1 2; do nice -n 5 python -m agents.train --config configs/sac/delayed.yaml --seed $s \
 #       --out runs/sac_delayed_s$s --no-progress; done
 MDEP-Delayed-v0:
