@@ -142,13 +142,25 @@ def _training_runs(runs_dir: Path, env_id: str) -> dict[str, list[Path]]:
     return groups
 
 
-def _learning_curve(run_dir: Path) -> dict[str, list[float]] | None:
-    """A run's EvalCallback curve (``evaluations.npz``): env steps and the mean evaluation return."""
+def _learning_curve(run_dir: Path) -> dict[str, list] | None:
+    """A run's EvalCallback curve (``evaluations.npz``): env steps (int) and the mean evaluation return."""
     ev = run_dir / "evaluations.npz"
     if not ev.exists():
         return None
-    z = np.load(ev)
-    return {"timesteps": [int(t) for t in z["timesteps"]], "eval_return_mean": z["results"].mean(axis=1).tolist()}
+    with np.load(ev) as z:
+        return {"timesteps": [int(t) for t in z["timesteps"]], "eval_return_mean": z["results"].mean(axis=1).tolist()}
+
+
+def _shared_curve(curves: list[dict[str, list]]) -> tuple[list[int], np.ndarray]:
+    """The env steps at which every run was evaluated with a finite return, and the returns there (runs x steps).
+
+    Runs of one group can be evaluated at different steps (another ``eval_freq`` or ``n_envs``, a
+    resumed run), so the curves are aligned on their common steps, not on their positions.
+    """
+    maps = [dict(zip(c["timesteps"], c["eval_return_mean"], strict=True)) for c in curves]
+    steps = sorted(set.intersection(*(set(m) for m in maps)))
+    steps = [t for t in steps if all(math.isfinite(m[t]) for m in maps)]
+    return steps, np.array([[m[t] for t in steps] for m in maps]).reshape(len(maps), len(steps))
 
 
 def _learning_curves(res: dict[str, Any], env_id: str, out: Path) -> Path | None:
@@ -171,24 +183,23 @@ def _learning_curves(res: dict[str, Any], env_id: str, out: Path) -> Path | None
             for k, v in res.items()
             if k.startswith(f"{name}/") and v.get("learning_curve") and v["learning_curve"]["timesteps"]
         ]
-        if not curves:
+        x, y = _shared_curve(curves) if curves else ([], None)
+        if not x:
             continue
-        n = min(len(c["timesteps"]) for c in curves)
-        x = curves[0]["timesteps"][:n]
-        y = np.array([c["eval_return_mean"][:n] for c in curves])
-        ivs = [iqm_interval(y[:, j]) for j in range(n)]
+        ivs = [iqm_interval(y[:, j]) for j in range(len(x))]
         ax.plot(x, [iv.point for iv in ivs], color=f"C{i % 10}", label=f"{name} (IQM of {len(curves)} seeds)")
         ax.fill_between(x, [iv.low for iv in ivs], [iv.high for iv in ivs], color=f"C{i % 10}", alpha=0.25)
         drawn = True
+    p = out / f"learning_curves_{env_id}.png"
     if not drawn:
         plt.close(fig)
+        p.unlink(missing_ok=True)  # a figure of earlier runs would no longer match results.json
         return None
     ax.set_xlabel("env steps")
     ax.set_ylabel("evaluation return (shaped)")
     ax.set_title(f"{env_id}: learning curves, 95 % stratified-bootstrap band")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    p = out / f"learning_curves_{env_id}.png"
     fig.tight_layout()
     fig.savefig(p, dpi=110)
     plt.close(fig)

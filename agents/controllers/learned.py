@@ -149,8 +149,8 @@ def use_one_torch_thread() -> None:
 
     A batch of one gains nothing from intra-op threads, and when the other cores are busy their
     spin-waits multiply the cost of a decision: a RecurrentPPO decision took 23 ms of CPU on two
-    threads and 0.75 ms on one next to a training on the other core, 2.3 x on an idle machine
-    (``benchmarks/bench_act_threads.py``). The
+    threads and 0.75 ms on one next to a training on the other core; even on an idle machine two
+    threads cost 2.3 x the CPU of one (``benchmarks/bench_act_threads.py``). The
     evaluating commands (agents.benchmark, agents.evaluate, agents.selection) call it, as
     agents.train and agents.distill set one thread for training. It changes a process-wide torch
     setting, so library code does not call it on its own: call it in a loop of your own.

@@ -5,8 +5,8 @@
 # and takes back everything it earned plus 0.5). One 64-unit LSTM for the actor and one for the critic
 # (sb3-contrib's default enable_critic_lstm), then 64-unit heads.
 # 3 training seeds (0-2), 250k steps each: 1,172-1,502 s wall per seed on 2026-12-22 next to another
-# training (benchmarks/bench_algorithms.py: 158 steps per CPU-second; docs/training.md). Results:
-# docs/benchmark.md.
+# training (seed 0: 2,955 s, short of CPU for its first 35 min; benchmarks/bench_algorithms.py: 158 steps
+# per CPU-second; docs/training.md). Results: docs/benchmark.md.
 #   for s in 0 1 2; do nice -n 5 python -m agents.train --config configs/recurrent_ppo/delayed.yaml --seed $s \
 #       --out runs/recurrent_ppo_delayed_s$s --no-progress; done
 MDEP-Delayed-v0:

@@ -112,11 +112,25 @@ def test_markdown_gives_a_group_the_mean_compute_of_its_runs():
             "g": {**base, "aggregate": True, "training_seeds": 2, "safe_score_mean": 0.5, "episodes": 4},
             "g/g_s0": {**base, "aggregate": False, "safe_score_mean": 0.4, "episodes": 2, "cpu_s_per_decision": 0.002},
             "g/g_s1": {**base, "aggregate": False, "safe_score_mean": 0.6, "episodes": 2, "cpu_s_per_decision": 0.004},
+            "g2": {**base, "aggregate": True, "training_seeds": 1, "safe_score_mean": 0.5, "episodes": 2},
+            "g2/g2_s0": {**base, "aggregate": False, "safe_score_mean": 0.5, "episodes": 2, "cpu_s_per_decision": 0.1},
             "_meta": {"seeds": [1, 2]},
         }
     }
     row = next(line for line in markdown(res).splitlines() if line.startswith("| g (seeds: 2)"))
-    assert row.rstrip().endswith("| 0.003 |")
+    assert row.rstrip().endswith("| 0.003 |")  # g2's run, whose name starts with "g", is not g's
+
+
+def test_learning_curves_align_runs_on_their_common_steps():
+    from agents.benchmark import _shared_curve
+
+    a = {"timesteps": [10, 20, 30, 40], "eval_return_mean": [1.0, 2.0, float("nan"), 4.0]}
+    b = {"timesteps": [20, 30, 40], "eval_return_mean": [20.0, 30.0, 40.0]}
+    steps, y = _shared_curve([a, b])
+    assert steps == [20, 40]  # 10: b has none; 30: a's return is not finite
+    assert y.tolist() == [[2.0, 4.0], [20.0, 40.0]]
+    steps, y = _shared_curve([a, {"timesteps": [15], "eval_return_mean": [0.0]}])
+    assert steps == [] and y.shape == (2, 0)
 
 
 def test_benchmark_cli_rejects_bad_arguments(capsys):
