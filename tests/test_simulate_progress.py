@@ -23,14 +23,14 @@ def progress_lines(stderr: str) -> list[str]:
 
 
 def test_a_long_run_prints_progress_on_stderr_and_json_stays_clean():
-    # ~0.5-3 s of solving for t_F = 0.25 s (hundreds of live components); a line every 0.1 s
-    p = simulate("--json", "--progress", "--progress-every", "0.1", *NO_DEATH, "--set", "launch.t_final_s=0.25")
+    # ~1 s of solving for t_F = 1 s on an idle core (hundreds of live components); a line every 0.05 s
+    p = simulate("--json", "--progress", "--progress-every", "0.05", *NO_DEATH, "--set", "launch.t_final_s=1")
     assert p.returncode == 0, p.stderr
     summary = json.loads(p.stdout)  # stdout is exactly one JSON object
-    assert abs(summary["final_t_s"] - 0.25) < 1e-12
+    assert abs(summary["final_t_s"] - 1.0) < 1e-12
     lines = progress_lines(p.stderr)
     assert lines, p.stderr
-    assert all("s of 0.25 s (" in ln and "live components" in ln and "steps" in ln and "s elapsed" in ln
+    assert all("s of 1 s (" in ln and "live components" in ln and "steps" in ln and "s elapsed" in ln
                for ln in lines)
     assert len(lines) == len(p.stderr.strip().splitlines())  # nothing else on stderr
 

@@ -13,11 +13,13 @@ NO_DEATH = {"laser.power_W": 1e9, "sail.mass_kg": 10.0, "launch.q0_m": 1e5, "gro
 
 
 def test_progress_reports_do_not_change_the_launch():
-    s = load_scenario("seed", NO_DEATH)
+    # t_F = 0.5 s: ~750 steps, ~0.3 s of solving on an idle core (t_F = 0.1 s took 38 ms, too close
+    # to the 10 ms between reports once the kernel got faster: a clean-clone CI run saw none)
+    s = load_scenario("seed", {**NO_DEATH, "launch.t_final_s": 0.5})
     plain = Simulator(s, record="nodes").run()
     reports: list[Progress] = []
     watched = Simulator(s, record="nodes").run(progress=reports.append, progress_every_s=0.01)
-    assert reports, "a run of several hundred steps takes longer than 10 ms"
+    assert reports, "a run of ~750 steps takes longer than 10 ms"
     # bit-identical: the watcher only reads, and the kernel's steps are the same
     assert watched.delta_v_over_c == plain.delta_v_over_c
     assert watched.n_steps == plain.n_steps and watched.n_evaluations == plain.n_evaluations
