@@ -151,6 +151,11 @@ def _learning_curve(run_dir: Path) -> dict[str, list] | None:
         return {"timesteps": [int(t) for t in z["timesteps"]], "eval_return_mean": z["results"].mean(axis=1).tolist()}
 
 
+def _runs_of(res: dict[str, Any], group: str) -> list[dict[str, Any]]:
+    """The training-run rows (``<group>/<run>``) of a learned group in one task's results."""
+    return [v for k, v in res.items() if k.startswith(f"{group}/")]
+
+
 def _shared_curve(curves: list[dict[str, list]]) -> tuple[list[int], np.ndarray]:
     """The env steps at which every run was evaluated with a finite return, and the returns there (runs x steps).
 
@@ -158,7 +163,7 @@ def _shared_curve(curves: list[dict[str, list]]) -> tuple[list[int], np.ndarray]
     resumed run), so the curves are aligned on their common steps, not on their positions.
     """
     maps = [dict(zip(c["timesteps"], c["eval_return_mean"], strict=True)) for c in curves]
-    steps = sorted(set.intersection(*(set(m) for m in maps)))
+    steps = sorted(set.intersection(*(set(m) for m in maps))) if maps else []
     steps = [t for t in steps if all(math.isfinite(m[t]) for m in maps)]
     return steps, np.array([[m[t] for t in steps] for m in maps]).reshape(len(maps), len(steps))
 
@@ -178,12 +183,8 @@ def _learning_curves(res: dict[str, Any], env_id: str, out: Path) -> Path | None
     drawn = False
     groups = [k for k, v in res.items() if k != "_meta" and v.get("learned") and v.get("aggregate")]
     for i, name in enumerate(groups):
-        curves = [
-            v["learning_curve"]
-            for k, v in res.items()
-            if k.startswith(f"{name}/") and v.get("learning_curve") and v["learning_curve"]["timesteps"]
-        ]
-        x, y = _shared_curve(curves) if curves else ([], None)
+        curves = [r["learning_curve"] for r in _runs_of(res, name) if r.get("learning_curve")]
+        x, y = _shared_curve(curves)
         if not x:
             continue
         ivs = [iqm_interval(y[:, j]) for j in range(len(x))]
@@ -365,11 +366,7 @@ def markdown(results: dict[str, Any]) -> str:
             cpu = v.get("cpu_s_per_decision")
             if v.get("aggregate"):
                 # a group's compute per decision: the mean over its training runs' rows
-                run_cpu = [
-                    r["cpu_s_per_decision"]
-                    for n, r in res.items()
-                    if n.startswith(f"{k}/") and r.get("cpu_s_per_decision") is not None
-                ]
+                run_cpu = [r["cpu_s_per_decision"] for r in _runs_of(res, k) if r.get("cpu_s_per_decision") is not None]
                 cpu = float(np.mean(run_cpu)) if run_cpu else None
             iqms = f"{iqm['point']:.3f} {_fmt_iv(iqm)}" if iqm else ""
             seeds_txt = f" (seeds: {v['training_seeds']})" if v.get("training_seeds") else ""

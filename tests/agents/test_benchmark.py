@@ -166,16 +166,12 @@ def test_benchmark_end_to_end_with_a_cached_oracle(tmp_path, monkeypatch):
 
     monkeypatch.setattr(benchmark, "baselines", few)
     out = tmp_path / "out"
-    threads = torch.get_num_threads()
-    torch.set_num_threads(2)
-    try:
-        assert (
-            benchmark.main(["--tasks", "MDEP-v0", "--episodes", "3", "--out", str(out), "--runs", str(tmp_path / "none")])
-            == 0
-        )
-        assert torch.get_num_threads() == 1  # policies act one observation at a time (use_one_torch_thread)
-    finally:
-        torch.set_num_threads(threads)
+    torch.set_num_threads(2)  # conftest restores the count after the test
+    assert (
+        benchmark.main(["--tasks", "MDEP-v0", "--episodes", "3", "--out", str(out), "--runs", str(tmp_path / "none")])
+        == 0
+    )
+    assert torch.get_num_threads() == 1  # policies act one observation at a time (use_one_torch_thread)
     res = json.loads((out / "results.json").read_text())["MDEP-v0"]
     dep = res["dep"]
     assert dep["episodes"] == 1  # the deterministic task runs once
