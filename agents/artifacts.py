@@ -31,6 +31,18 @@ from typing import Any
 
 import numpy as np
 
+from mdep_env.safe_io import (
+    MAX_MEMBER_BYTES,
+    UnsafeInputError,
+    atomic_path,
+    check_zip,
+    load_npz,
+    open_bounded,
+    read_text,
+    read_zip_member,
+    write_text_atomic,
+)
+
 __all__ = [
     "CHECKSUM_FILE",
     "ChecksumError",
@@ -46,6 +58,14 @@ __all__ = [
 
 CHECKSUM_FILE = "SHA256SUMS"
 STATS_FORMAT = 1
+MAX_MODEL_BYTES = 500_000_000
+"""Largest model zip, checkpoint or replay buffer read, bytes (the shipped models are below 1 MB)."""
+MAX_STATS_BYTES = 10_000_000
+"""Largest normalisation statistics file read, bytes (a few kB for the project's observations)."""
+MAX_CHECKSUMS_BYTES = 100_000
+"""Largest SHA256SUMS read, bytes (a line per file)."""
+MAX_DATA_BYTES = 50_000_000
+"""Largest ``data`` member (SB3's JSON of a model's settings) read, bytes."""
 
 
 class UnsafeFileError(ValueError):
@@ -100,7 +120,11 @@ class NormalizationStats:
     def save(self, path: str | Path) -> Path:
         """Write an ``.npz`` of plain arrays (atomically: a crash leaves the old file or the new one)."""
         path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
+        with atomic_path(path) as tmp:
+            self._savez(tmp)
+        return path
+
+    def _savez(self, tmp: Path) -> None:
         np.savez(
             tmp,
             format=np.int64(STATS_FORMAT),
@@ -117,22 +141,21 @@ class NormalizationStats:
             norm_obs=np.bool_(self.norm_obs),
             norm_reward=np.bool_(self.norm_reward),
         )
-        tmp.replace(path)
-        return path
 
     @classmethod
     def load(cls, path: str | Path) -> NormalizationStats:
-        """Read an ``.npz`` written by :meth:`save` (``allow_pickle=False``: object arrays are refused)."""
+        """Read an ``.npz`` written by :meth:`save` (bounded, no pickles), its arrays checked finite and of one shape."""
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"normalisation statistics {path} do not exist")
         try:
-            with np.load(path, allow_pickle=False) as d:
-                if int(d["format"]) != STATS_FORMAT:
-                    raise ValueError(f"{path}: statistics format {int(d['format'])}; this version reads {STATS_FORMAT}")
-                f = {k: d[k] for k in d.files}
-        except (ValueError, KeyError, OSError, zipfile.BadZipFile) as exc:
-            raise ValueError(f"{path}: not a normalisation statistics file ({exc})") from None
+            f = load_npz(path, MAX_STATS_BYTES, MAX_STATS_BYTES)
+            if int(f["format"]) != STATS_FORMAT:
+                raise ValueError(f"statistics format {int(f['format'])}; this version reads {STATS_FORMAT}")
+            _check_stats(f)
+        except (ValueError, KeyError, TypeError) as exc:
+            reason = str(exc).removeprefix(f"{path}: ")
+            raise UnsafeFileError(f"{path}: not a normalisation statistics file ({reason})") from None
         return cls(
             obs_mean=f["obs_mean"],
             obs_var=f["obs_var"],
@@ -186,6 +209,21 @@ class NormalizationStats:
         return z.astype(np.float32)
 
 
+def _check_stats(f: dict[str, np.ndarray]) -> None:
+    """Refuse statistics a policy could not use: mismatched or non-1-D shapes, non-finite or negative variances."""
+    for key in ("obs_mean", "obs_var", "ret_mean", "ret_var"):
+        if not np.issubdtype(f[key].dtype, np.floating) or not np.all(np.isfinite(f[key])):
+            raise ValueError(f"{key} must be finite floats")
+    if f["obs_mean"].ndim != 1 or f["obs_mean"].shape != f["obs_var"].shape:
+        raise ValueError(f"obs_mean {f['obs_mean'].shape} and obs_var {f['obs_var'].shape} must be one 1-D shape")
+    if np.any(f["obs_var"] < 0) or np.any(f["ret_var"] < 0):
+        raise ValueError("variances must be >= 0")
+    for key in ("obs_count", "ret_count", "clip_obs", "clip_reward", "gamma", "epsilon"):
+        v = float(f[key])
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{key} = {v} must be finite and > 0")
+
+
 def convert_vecnormalize_pickle(pkl: str | Path, npz: str | Path) -> Path:
     """Convert SB3's ``vecnormalize.pkl`` to the ``.npz`` format. UNPICKLES ``pkl``: run it on trusted files only."""
     import pickle
@@ -198,9 +236,10 @@ def convert_vecnormalize_pickle(pkl: str | Path, npz: str | Path) -> Path:
 # ---------------------------------------------------------------- checksums
 
 
-def _sha256(path: Path) -> str:
+def _sha256(path: Path, root: Path | None = None) -> str:
+    """SHA-256 of a regular file inside ``root`` of at most :data:`MAX_MODEL_BYTES` (a FIFO or /dev/zero is refused)."""
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    with open_bounded(path, MAX_MODEL_BYTES, root) as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
@@ -211,10 +250,8 @@ def write_checksums(folder: str | Path, names: list[str] | None = None) -> Path:
     folder = Path(folder)
     if names is None:
         names = sorted(p.name for p in folder.iterdir() if p.is_file() and p.name != CHECKSUM_FILE)
-    lines = [f"{_sha256(folder / n)}  {n}\n" for n in names]
-    out = folder / CHECKSUM_FILE
-    out.write_text("".join(lines))
-    return out
+    lines = [f"{_sha256(folder / n, folder)}  {n}\n" for n in names]
+    return write_text_atomic(folder / CHECKSUM_FILE, "".join(lines))
 
 
 def verify_checksums(folder: str | Path, required: tuple[str, ...] = ()) -> list[str]:
@@ -230,7 +267,11 @@ def verify_checksums(folder: str | Path, required: tuple[str, ...] = ()) -> list
     if not sums.exists():
         raise ChecksumError(f"{folder}: no {CHECKSUM_FILE}; a shipped policy must carry the checksums of its files")
     listed: dict[str, str] = {}
-    for i, line in enumerate(sums.read_text().splitlines(), 1):
+    try:
+        text = read_text(sums, MAX_CHECKSUMS_BYTES, folder)
+    except UnsafeInputError as exc:
+        raise ChecksumError(str(exc)) from None
+    for i, line in enumerate(text.splitlines(), 1):
         if not line.strip():
             continue
         digest, _, name = line.partition("  ")
@@ -245,7 +286,10 @@ def verify_checksums(folder: str | Path, required: tuple[str, ...] = ()) -> list
         p = folder / name
         if not p.exists():
             raise ChecksumError(f"{folder}: {name} is listed in {CHECKSUM_FILE} but missing")
-        actual = _sha256(p)
+        try:
+            actual = _sha256(p, folder)
+        except UnsafeInputError as exc:
+            raise ChecksumError(str(exc)) from None
         if actual != digest:
             raise ChecksumError(
                 f"{p}: SHA-256 {actual[:16]}... does not match {CHECKSUM_FILE} ({digest[:16]}...); "
@@ -274,11 +318,18 @@ _RESET_TO_NONE = (
 
 
 def _zip_data(path: Path) -> dict[str, Any]:
+    """The ``data`` member of an SB3 zip, after every member's size is checked (:func:`mdep_env.safe_io.check_zip`)."""
     try:
+        members = check_zip(path, MAX_MODEL_BYTES, MAX_MEMBER_BYTES)
+        if "data" not in members:
+            raise UnsafeInputError(f"no 'data' member (members: {', '.join(sorted(members)) or 'none'})")
         with zipfile.ZipFile(path) as z:
-            return json.loads(z.read("data").decode())
-    except (zipfile.BadZipFile, KeyError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not an SB3 model zip ({exc})") from None
+            data = json.loads(read_zip_member(z, "data", MAX_DATA_BYTES).decode())
+    except (UnsafeInputError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise UnsafeFileError(f"{path}: not a readable SB3 model zip ({' '.join(str(exc).split())})") from None
+    if not isinstance(data, dict):
+        raise UnsafeFileError(f"{path}: not an SB3 model zip (its data is a {type(data).__name__})")
+    return data
 
 
 def _shape(entry: dict[str, Any]) -> tuple[int, ...]:
@@ -415,17 +466,16 @@ def save_replay_buffer(buffer, path: str | Path) -> Path:
         for k in _REPLAY_ARRAYS
         if getattr(buffer, k, None) is not None
     }
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(
-        tmp,
-        format=np.int64(REPLAY_FORMAT),
-        pos=np.int64(buffer.pos),
-        full=np.bool_(buffer.full),
-        buffer_size=np.int64(buffer.buffer_size),
-        optimize_memory_usage=np.bool_(buffer.optimize_memory_usage),
-        **arrays,
-    )
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        np.savez(
+            tmp,
+            format=np.int64(REPLAY_FORMAT),
+            pos=np.int64(buffer.pos),
+            full=np.bool_(buffer.full),
+            buffer_size=np.int64(buffer.buffer_size),
+            optimize_memory_usage=np.bool_(buffer.optimize_memory_usage),
+            **arrays,
+        )
     return path
 
 
@@ -436,12 +486,11 @@ def load_replay_buffer(buffer, path: str | Path) -> int:
     """
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as d:
-            if int(d["format"]) != REPLAY_FORMAT:
-                raise ValueError(f"replay buffer format {int(d['format'])}; this version reads {REPLAY_FORMAT}")
-            f = {k: d[k] for k in d.files}
-    except (ValueError, KeyError, OSError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{path}: not a replay buffer file ({exc})") from None
+        f = load_npz(path, MAX_MODEL_BYTES, MAX_MODEL_BYTES)
+        if int(f["format"]) != REPLAY_FORMAT:
+            raise ValueError(f"replay buffer format {int(f['format'])}; this version reads {REPLAY_FORMAT}")
+    except (ValueError, KeyError) as exc:
+        raise ValueError(f"{path}: not a replay buffer file ({str(exc).removeprefix(f'{path}: ')})") from None
     if int(f["buffer_size"]) != buffer.buffer_size or bool(f["optimize_memory_usage"]) != buffer.optimize_memory_usage:
         raise ValueError(
             f"{path}: a buffer of {int(f['buffer_size'])} rows (optimize_memory_usage "

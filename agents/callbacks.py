@@ -6,6 +6,7 @@ so import this module only where SB3 is wanted.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -15,11 +16,20 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from agents.artifacts import NormalizationStats
+from mdep_env.safe_io import atomic_path
 
-__all__ = ["CheckpointSaver", "ProgressLines", "ReportHook", "SaveStatsOnBest", "SignalStop", "WallClockLimit"]
+__all__ = [
+    "AtomicEvalCallback",
+    "CheckpointSaver",
+    "ProgressLines",
+    "ReportHook",
+    "SaveStatsOnBest",
+    "SignalStop",
+    "WallClockLimit",
+]
 
 
 def save_checkpoint(model, venv_norm, ckpt_dir: Path, prefix: str = "rl_model") -> Path:
@@ -29,10 +39,54 @@ def save_checkpoint(model, venv_norm, ckpt_dir: Path, prefix: str = "rl_model") 
     path = ckpt_dir / f"{prefix}_{n}_steps.zip"
     if venv_norm is not None:
         NormalizationStats.from_vecnormalize(venv_norm).save(ckpt_dir / f"{prefix}_vecnormalize_{n}_steps.npz")
-    tmp = path.with_name(path.stem + ".tmp.zip")
-    model.save(tmp)
-    tmp.replace(path)  # the zip appears complete or not at all
+    with atomic_path(path) as tmp:
+        model.save(tmp)  # the zip appears complete or not at all
     return path
+
+
+class AtomicEvalCallback(EvalCallback):
+    """SB3's ``EvalCallback`` whose ``evaluations.npz`` and ``best_model.zip`` are replaced atomically.
+
+    SB3 writes both in place (``np.savez``, ``model.save``): a full disk or a kill mid-write leaves a
+    truncated file that a ``--resume`` cannot read. Here SB3 writes them under temporary names in
+    the same folder (``log_path`` and ``best_model_save_path`` redirected), and each is renamed over
+    the real file after it is complete; a failed write leaves the previous file intact.
+    """
+
+    def __init__(self, eval_env, *args, log_path: str, best_model_save_path: str | None = None, **kwargs) -> None:
+        super().__init__(eval_env, *args, log_path=log_path, best_model_save_path=best_model_save_path, **kwargs)
+        self.run_dir = Path(log_path)
+        self.log_path = str(self.run_dir / ".evaluations.tmp")  # np.savez adds .npz
+        self._best_dir = Path(best_model_save_path) if best_model_save_path is not None else None
+        if self._best_dir is not None:
+            self.best_model_save_path = str(self._best_dir / ".best_model.tmp")  # a folder: SB3 saves best_model.zip in it
+
+    def _promote(self, tmp: Path, dest: Path) -> None:
+        if tmp.exists():
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, dest)
+
+    def _on_step(self) -> bool:
+        try:
+            go_on = super()._on_step()
+        except BaseException:
+            Path(self.log_path + ".npz").unlink(missing_ok=True)
+            if self._best_dir is not None:
+                (Path(self.best_model_save_path) / "best_model.zip").unlink(missing_ok=True)
+            raise
+        self._promote(Path(self.log_path + ".npz"), self.run_dir / "evaluations.npz")
+        if self._best_dir is not None:
+            self._promote(Path(self.best_model_save_path) / "best_model.zip", self._best_dir / "best_model.zip")
+        return go_on
+
+    def _on_training_end(self) -> None:
+        if self._best_dir is not None:
+            try:
+                os.rmdir(self.best_model_save_path)
+            except OSError:
+                pass  # not empty or already gone
+        super()._on_training_end()
 
 
 class CheckpointSaver(BaseCallback):

@@ -17,11 +17,17 @@ import re
 import shutil
 import socket
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from agents.artifacts import UnsafeFileError, write_checksums
+from mdep_env.safe_io import (
+    UnsafeInputError,
+    atomic_path,
+    load_npz,
+    read_json,
+    write_json_atomic,
+)
 
 __all__ = [
     "LOCK_FILE",
@@ -33,7 +39,9 @@ __all__ = [
     "plot_learning_curve",
     "previous_run",
     "read_evaluations",
+    "remove_new_artifacts",
     "ship",
+    "write_json_atomic",
 ]
 
 LOCK_FILE = ".lock"
@@ -62,9 +70,12 @@ class RunFolderError(RuntimeError):
 class RunLock:
     """An exclusive lock on a run folder: ``<run>/.lock`` holding the owner's pid and host.
 
-    The lock file is held with ``flock`` for the life of the training, so a lock whose owner died
-    (killed, crashed, machine rebooted) is free and is taken over; a live owner makes
-    :meth:`acquire` fail with a message naming its pid.
+    The lock file is held with ``flock`` for the life of the training. It is never unlinked: a
+    process that opened it must lock the same inode as every other contender, else a newcomer
+    locking a fresh ``.lock`` and a contender locking the unlinked one would both hold it. A lock
+    whose owner died (killed, crashed, machine rebooted) is free (the kernel drops ``flock`` with
+    its holder) and is taken over; a live owner makes :meth:`acquire` fail with a message naming
+    its pid. After release the file stays with the last owner's pid and ``released``.
     """
 
     def __init__(self, run_dir: str | Path) -> None:
@@ -72,8 +83,13 @@ class RunLock:
         self._fd: int | None = None
 
     def acquire(self) -> RunLock:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            raise RunFolderError(
+                f"run folder {self.path.parent}: cannot create its lock ({exc.strerror or type(exc).__name__})"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -83,21 +99,25 @@ class RunLock:
                 f"run folder {self.path.parent} is in use by another training ({owner}; lock file {self.path}); "
                 "use another --out, or wait for it to finish"
             ) from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode())
-        os.fsync(fd)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode(), 0)
+        except OSError:
+            pass  # the pid is a courtesy for the message above; the flock is the lock
         self._fd = fd
         return self
 
     def release(self) -> None:
         if self._fd is None:
             return
+        fd, self._fd = self._fd, None
         try:
-            self.path.unlink(missing_ok=True)
+            os.pwrite(fd, b"released\n", os.fstat(fd).st_size)
+        except OSError:
+            pass
         finally:
-            fcntl.flock(self._fd, fcntl.LOCK_UN)
-            os.close(self._fd)
-            self._fd = None
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
 
     def __enter__(self) -> RunLock:
         return self.acquire()
@@ -111,12 +131,25 @@ def previous_run(run_dir: Path) -> str | None:
     meta = run_dir / "meta.json"
     if meta.exists():
         try:
-            return str(json.loads(meta.read_text()).get("status", "finished"))
-        except (json.JSONDecodeError, OSError):
+            data = read_json(meta)
+            return str(data.get("status", "finished")) if isinstance(data, dict) else "unreadable"
+        except (UnsafeInputError, OSError):
             return "unreadable"
     if any((run_dir / f).exists() for f in ("model.zip", "evaluations.npz", "progress.csv", "checkpoints", "monitor")):
         return "unfinished"
     return None
+
+
+def remove_new_artifacts(run_dir: Path, existed: set[str]) -> None:
+    """Remove the files of :data:`RUN_ARTIFACTS` that were not in ``existed`` (a setup that failed leaves no run)."""
+    for name in RUN_ARTIFACTS:
+        p = run_dir / name
+        if name in existed:
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
 
 
 def clear_previous_run(run_dir: Path) -> None:
@@ -129,26 +162,52 @@ def clear_previous_run(run_dir: Path) -> None:
             p.unlink()
 
 
+MAX_EVALUATIONS_BYTES = 100_000_000
+"""Largest evaluations.npz read, bytes (a float per evaluation episode)."""
+
+
 def read_evaluations(path: Path) -> dict[str, np.ndarray] | None:
-    """EvalCallback's evaluations.npz (timesteps, results, ep_lengths[, successes]) or None."""
+    """EvalCallback's evaluations.npz (timesteps, results, ep_lengths[, successes]) or None if absent.
+
+    Raises
+    ------
+    RunFolderError
+        One line, for a file that is truncated, corrupt, too large or lacks the arrays.
+    """
     if not path.exists():
         return None
-    with np.load(path, allow_pickle=False) as d:
-        return {k: d[k] for k in d.files}
+    try:
+        ev = load_npz(path, MAX_EVALUATIONS_BYTES, MAX_EVALUATIONS_BYTES)
+    except UnsafeInputError as exc:
+        raise RunFolderError(f"{exc}; move it aside to resume without the evaluation history") from None
+    missing = [k for k in ("timesteps", "results", "ep_lengths") if k not in ev]
+    if missing:
+        raise RunFolderError(f"{path}: no {', '.join(missing)} array; not an EvalCallback history")
+    return ev
+
+
+_HISTORIES = ("progress.csv", "evaluations.npz", "monitor/vec.monitor.csv")
 
 
 def copy_history(src_run: Path, dest_run: Path) -> list[str]:
-    """Seed a resumed run's new folder with the source run's histories (monitor, progress, evaluations)."""
-    copied = []
-    for name in ("progress.csv", "evaluations.npz"):
-        if (src_run / name).exists() and not (dest_run / name).exists():
-            shutil.copy2(src_run / name, dest_run / name)
-            copied.append(name)
-    src_mon = src_run / "monitor" / "vec.monitor.csv"
-    if src_mon.exists() and not (dest_run / "monitor" / "vec.monitor.csv").exists():
-        (dest_run / "monitor").mkdir(parents=True, exist_ok=True)
-        shutil.copy2(src_mon, dest_run / "monitor" / "vec.monitor.csv")
-        copied.append("monitor/vec.monitor.csv")
+    """Seed a resumed run's new folder with the source run's histories (monitor, progress, evaluations).
+
+    Each file is copied atomically; if any copy fails, the ones already made are removed again,
+    so a failed seeding leaves the folder as it was.
+    """
+    copied: list[str] = []
+    try:
+        for name in _HISTORIES:
+            src, dest = src_run / name, dest_run / name
+            if src.exists() and not dest.exists():
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                with atomic_path(dest) as tmp:
+                    shutil.copy2(src, tmp)
+                copied.append(name)
+    except BaseException:
+        for name in copied:
+            (dest_run / name).unlink(missing_ok=True)
+        raise
     return copied
 
 
@@ -207,12 +266,6 @@ def progress_csv_format(path: Path, append: bool):
     fmt.separator, fmt.quotechar = ",", '"'
     fmt.file.seek(0, os.SEEK_END)
     return fmt
-
-
-def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    tmp.replace(path)
 
 
 def checkpoint_stats(ckpt: Path) -> Path:
@@ -292,26 +345,34 @@ def plot_learning_curve(run_dir: Path, title: str = "") -> Path | None:
     ax.legend(loc="lower right", fontsize=8)
     out = run_dir / "learning_curve.png"
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_path(out) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+    finally:
+        plt.close(fig)
     return out
+
+
+def _copy_atomic(src: Path, dest: Path) -> None:
+    with atomic_path(dest) as tmp:
+        shutil.copyfile(src, tmp)
 
 
 def ship(run_dir: str | Path, dest: str | Path, model: str = "model.zip") -> Path:
     """Copy a run's model, statistics, config, meta and learning curve to ``dest`` and write SHA256SUMS."""
     run_dir, dest = Path(run_dir), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    shutil.copy(run_dir / model, dest / "model.zip")
+    _copy_atomic(run_dir / model, dest / "model.zip")
     stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
     names = ["model.zip"]
     if (run_dir / stats).exists():
-        shutil.copy(run_dir / stats, dest / "vecnormalize.npz")
+        _copy_atomic(run_dir / stats, dest / "vecnormalize.npz")
         names.append("vecnormalize.npz")
     elif (dest / "vecnormalize.npz").exists():
         (dest / "vecnormalize.npz").unlink()  # a policy shipped before must leave none of its files behind
     for f in ("config.yaml", "meta.json", "learning_curve.png", "evaluations.npz"):
         if (run_dir / f).exists():
-            shutil.copy(run_dir / f, dest / f)
+            _copy_atomic(run_dir / f, dest / f)
             names.append(f)
         elif (dest / f).exists():
             (dest / f).unlink()

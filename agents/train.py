@@ -50,6 +50,7 @@ from agents.artifacts import (
 )
 from agents.literals import LiteralError
 from agents.run_folder import (
+    RUN_ARTIFACTS,
     RunFolderError,
     RunLock,
     checkpoint_stats,
@@ -61,6 +62,7 @@ from agents.run_folder import (
     previous_run,
     progress_csv_format,
     read_evaluations,
+    remove_new_artifacts,
     run_of_checkpoint,
     ship,
     write_json_atomic,
@@ -76,6 +78,7 @@ from agents.train_config import (
     ppo_kwargs,
     wrapper_spec,
 )
+from mdep_env.safe_io import UnsafeInputError, atomic_path, check_writable_folder, write_text_atomic
 
 __all__ = [
     "AGENT_DEFAULTS",
@@ -94,7 +97,9 @@ __all__ = [
 ]
 
 # errors that are the user's (a one-line message and exit code 2 at the command line)
-USER_ERRORS = (ConfigError, LiteralError, RunFolderError, UnsafeFileError, ChecksumError, FileNotFoundError)
+USER_ERRORS = (
+    ConfigError, LiteralError, RunFolderError, UnsafeFileError, UnsafeInputError, ChecksumError, FileNotFoundError
+)
 EXIT_CODES = {"SIGINT": 130, "SIGTERM": 143}  # the shell's 128 + signal number
 PROGRESS_MODES = ("auto", "bar", "lines", "none")
 REPLAY_FILE = "replay_buffer.npz"
@@ -274,12 +279,19 @@ def train(
         re-raised after saving).
     """
     import torch
-    from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
     import mdep_env  # noqa: F401
-    from agents.callbacks import CheckpointSaver, ProgressLines, ReportHook, SaveStatsOnBest, SignalStop, WallClockLimit
+    from agents.callbacks import (
+        AtomicEvalCallback,
+        CheckpointSaver,
+        ProgressLines,
+        ReportHook,
+        SaveStatsOnBest,
+        SignalStop,
+        WallClockLimit,
+    )
 
     env_id, hp, agent = load_config(config, env_id)
     if vec_env is not None:
@@ -318,6 +330,8 @@ def train(
         if not ckpt.is_file():
             raise FileNotFoundError(f"--resume {ckpt}: no such checkpoint file")
         stats_path = checkpoint_stats(ckpt) if nk is not None else None
+        # read before anything is written: a truncated history fails here with one line
+        history = read_evaluations(run_of_checkpoint(ckpt) / "evaluations.npz")
     if out is not None:
         run_dir = Path(out)
     elif ckpt is not None:
@@ -326,8 +340,12 @@ def train(
         stem = Path(config).stem if not isinstance(config, dict) else "run"
         run_dir = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
 
+    check_writable_folder(run_dir)
     lock = RunLock(run_dir).acquire()
     venv = eval_env = None
+    # what a setup that fails must leave as it found (everything, until --force removed the old run)
+    existed = {name for name in RUN_ARTIFACTS if (run_dir / name).exists()}
+    learning = False
     try:
         prev = previous_run(run_dir)
         same_run = ckpt is not None and run_of_checkpoint(ckpt).resolve() == run_dir.resolve()
@@ -339,6 +357,7 @@ def train(
                     f"use {hint}--force to overwrite it, or another --out"
                 )
             clear_previous_run(run_dir)
+        existed = {name for name in RUN_ARTIFACTS if (run_dir / name).exists()}
         if ckpt is not None and not same_run:
             copy_history(run_of_checkpoint(ckpt), run_dir)
         append = ckpt is not None
@@ -379,8 +398,7 @@ def train(
 
         used = {env_id: copy.deepcopy(hp), "agents": dict(agent)}
         used["agents"]["resumed_from"] = str(ckpt) if ckpt else None
-        with open(run_dir / "config.yaml", "w") as fh:
-            yaml.safe_dump(used, fh, sort_keys=False)
+        write_text_atomic(run_dir / "config.yaml", yaml.safe_dump(used, sort_keys=False))
 
         stopper = SignalStop()
         saver = CheckpointSaver(
@@ -389,7 +407,7 @@ def train(
             agent["checkpoint_freq"],
             60.0 * agent["checkpoint_minutes"] if agent["checkpoint_minutes"] else None,
         )
-        ev_cb = EvalCallback(
+        ev_cb = AtomicEvalCallback(
             eval_env,
             n_eval_episodes=int(agent["n_eval_episodes"]),
             eval_freq=max(1, int(agent["eval_freq"]) // n_envs),
@@ -400,7 +418,7 @@ def train(
             verbose=0,
         )
         if append:
-            _seed_eval_history(ev_cb, read_evaluations(run_dir / "evaluations.npz"), int(agent["n_eval_episodes"]), run_dir)
+            _seed_eval_history(ev_cb, history, int(agent["n_eval_episodes"]), run_dir)
         cbs = [stopper, saver, ev_cb]
         hook = ReportHook(report, total, ev_cb, report_every_steps) if report is not None else None
         if hook is not None:
@@ -428,8 +446,9 @@ def train(
             segments=[*old_meta.get("segments", []), segment],
         )
         write_json_atomic(run_dir / "meta.json", meta)
+        learning = True
 
-        status, error = "failed", None
+        status, error, save_error = "failed", None, None
         t0 = time.time()
         if handle_signals:
             stopper.install()
@@ -457,7 +476,11 @@ def train(
                 status = "stopped"
             elif limit is not None and limit.reached:
                 status = "time_limit"
-            _save_run(model, venv if nk is not None else None, run_dir)
+            try:
+                _save_run(model, venv if nk is not None else None, run_dir)
+            except Exception as exc:  # noqa: BLE001 - recorded in meta.json, then raised below
+                save_error, status = exc, "failed"
+                error = error or f"saving the run: {type(exc).__name__}: {exc}"
             steps = int(model.num_timesteps) - done
             segment.update(
                 ended=time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -484,10 +507,16 @@ def train(
             write_json_atomic(run_dir / "meta.json", meta)
             model.logger.close()
             stopper.restore()
+        if save_error is not None:
+            raise save_error
         plot_learning_curve(run_dir, f"{spec.class_name} on {env_id}: {model.num_timesteps} steps, {wall / 60:.1f} min")
         if verbose and status != "interrupted":
             print(f"run folder: {run_dir}  ({status}: {steps} steps in {wall:.1f} s, {steps / max(wall, 1e-9):.0f} steps/s)")
         return run_dir
+    except BaseException:
+        if not learning:
+            remove_new_artifacts(run_dir, existed)  # a setup that failed leaves no half-seeded folder
+        raise
     finally:
         for e in (venv, eval_env):
             if e is not None:
@@ -497,9 +526,8 @@ def train(
 
 def _save_run(model, venv_norm, run_dir: Path) -> None:
     """model.zip, vecnormalize.npz and (off-policy) replay_buffer.npz, each replaced atomically."""
-    tmp = run_dir / "model.tmp.zip"
-    model.save(tmp)
-    tmp.replace(run_dir / "model.zip")
+    with atomic_path(run_dir / "model.zip") as tmp:
+        model.save(tmp)
     if venv_norm is not None:
         NormalizationStats.from_vecnormalize(venv_norm).save(run_dir / "vecnormalize.npz")
     if getattr(model, "replay_buffer", None) is not None:

@@ -80,7 +80,7 @@ def test_sigint_saves_the_run_and_resume_keeps_the_whole_history(tiny, tmp_path)
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert err.strip().count("\n") == 0 and err.startswith("agents.train: interrupted by SIGINT"), err
-    assert not (run / LOCK_FILE).exists()
+    RunLock(run).acquire().release()  # free again (the file stays: unlinking a held lock lets two processes hold it)
     meta = json.loads((run / "meta.json").read_text())
     n1 = meta["timesteps"]
     assert meta["status"] == "interrupted" and meta["signal"] == "SIGINT" and 320 <= n1 < 100000
@@ -158,7 +158,7 @@ def test_lock_refuses_a_second_training_and_stale_locks_are_taken_over(tiny, tmp
         assert "in use by another training" in err and f"pid {os.getpid()}" in err and err.count("\n") == 1
         with pytest.raises(RunFolderError):
             RunLock(run).acquire()
-    assert not (run / LOCK_FILE).exists()
+    RunLock(run).acquire().release()  # free again (the file stays: unlinking a held lock lets two processes hold it)
     # a lock left by a process that died (no flock held any more) is taken over
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
