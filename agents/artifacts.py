@@ -210,12 +210,12 @@ class NormalizationStats:
 
 
 def _check_stats(f: dict[str, np.ndarray]) -> None:
-    """Refuse statistics a policy could not use: mismatched or non-1-D shapes, non-finite or negative variances."""
+    """Refuse statistics a policy could not use: mismatched shapes, non-finite values or negative variances."""
     for key in ("obs_mean", "obs_var", "ret_mean", "ret_var"):
         if not np.issubdtype(f[key].dtype, np.floating) or not np.all(np.isfinite(f[key])):
             raise ValueError(f"{key} must be finite floats")
-    if f["obs_mean"].ndim != 1 or f["obs_mean"].shape != f["obs_var"].shape:
-        raise ValueError(f"obs_mean {f['obs_mean'].shape} and obs_var {f['obs_var'].shape} must be one 1-D shape")
+    if f["obs_mean"].ndim < 1 or f["obs_mean"].shape != f["obs_var"].shape:
+        raise ValueError(f"obs_mean {f['obs_mean'].shape} and obs_var {f['obs_var'].shape} must have one shape")
     if np.any(f["obs_var"] < 0) or np.any(f["ret_var"] < 0):
         raise ValueError("variances must be >= 0")
     for key in ("obs_count", "ret_count", "clip_obs", "clip_reward", "gamma", "epsilon"):

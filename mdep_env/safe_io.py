@@ -201,7 +201,7 @@ def open_bounded(path: str | Path, max_bytes: int, root: str | Path | None = Non
         if not stat.S_ISREG(st.st_mode):
             raise UnsafeInputError(f"{path}: not a regular file; only regular files are read")
         if st.st_size > max_bytes:
-            raise UnsafeInputError(f"{path}: {st.st_size} bytes; allowed at most {max_bytes} bytes")
+            raise UnsafeInputError(f"{path}: larger than {max_bytes} bytes ({st.st_size}); allowed at most that")
         os.set_blocking(fd, True)
         fh = os.fdopen(fd, "rb")
     except BaseException:
@@ -216,7 +216,7 @@ def read_bytes(path: str | Path, max_bytes: int = MAX_SMALL_FILE_BYTES, root: st
     with open_bounded(path, max_bytes, root) as fh:
         data = fh.read(max_bytes + 1)
     if len(data) > max_bytes:
-        raise UnsafeInputError(f"{path}: more than {max_bytes} bytes; allowed at most {max_bytes} bytes")
+        raise UnsafeInputError(f"{path}: larger than {max_bytes} bytes (it grew while read); allowed at most that")
     return data
 
 

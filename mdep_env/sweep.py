@@ -53,8 +53,9 @@ from typing import Any
 import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_int, run_command
+from mdep_env.safe_io import UnsafeInputError, atomic_path, atomic_write, check_writable_folder, regular_file
 from mdep_env.scenario import SCENARIO_DIR, Scenario, ScenarioError, load_scenario
-from mdep_env.yaml_input import load_yaml_file
+from mdep_env.yaml_input import YAMLInputError, load_yaml_file
 
 __all__ = [
     "MAX_LAUNCHES",
@@ -68,6 +69,7 @@ __all__ = [
     "run_launch",
     "run_ray",
     "run_serial",
+    "estimated_seconds",
     "start_ray",
     "validate",
     "write_table",
@@ -185,9 +187,13 @@ def _resolve_scenario(ref: Any, grid_dir: Path) -> dict[str, Any]:
         p = p if p.is_absolute() else grid_dir / p
     else:
         p = SCENARIO_DIR / f"{ref}.yaml"
-    if not p.exists():
-        raise GridError(f"scenario = {ref!r}: no such scenario ({p} does not exist)")
-    data = load_yaml_file(p) or {}
+    try:
+        regular_file(p)
+        data = load_yaml_file(p) or {}
+    except FileNotFoundError:
+        raise GridError(f"scenario = {ref!r}: no such scenario ({p} does not exist)") from None
+    except (UnsafeInputError, YAMLInputError) as exc:
+        raise GridError(f"scenario = {ref!r}: {exc}") from None
     if not isinstance(data, Mapping):
         raise GridError(f"scenario = {ref!r}: {p} is not a mapping")
     data = dict(data)
@@ -207,9 +213,13 @@ def load_grid(source: str | Path | Mapping[str, Any]) -> Grid:
         data, grid_dir = dict(source), Path.cwd()
     else:
         path = Path(source)
-        if not path.exists():
-            raise GridError(f"grid file {str(path)!r} does not exist")
-        data = load_yaml_file(path) or {}
+        try:
+            regular_file(path)
+            data = load_yaml_file(path) or {}
+        except FileNotFoundError:
+            raise GridError(f"grid file {str(path)!r} does not exist") from None
+        except (UnsafeInputError, YAMLInputError) as exc:
+            raise GridError(str(exc)) from None
         grid_dir = path.resolve().parent
         if not isinstance(data, Mapping):
             raise GridError(f"{path}: a grid file must be a mapping")
@@ -330,7 +340,9 @@ def _failed(launch: Launch, exc: BaseException) -> LaunchResult:
     return LaunchResult(launch.index, launch.overrides, nan, nan, nan, nan, "", f"{type(exc).__name__}: {msg}")
 
 
-def run_serial(launches: Sequence[Launch], progress: bool = False) -> list[LaunchResult]:
+def run_serial(
+    launches: Sequence[Launch], progress: bool = False, on_result: Callable[[LaunchResult], None] | None = None
+) -> list[LaunchResult]:
     """The plain loop (no Ray): the reference the Ray run is compared with."""
     from tqdm import tqdm
 
@@ -340,6 +352,8 @@ def run_serial(launches: Sequence[Launch], progress: bool = False) -> list[Launc
             out.append(run_launch(launch))
         except Exception as exc:  # noqa: BLE001 - a failed launch becomes a row with its error
             out.append(_failed(launch, exc))
+        if on_result:
+            on_result(out[-1])
     return out
 
 
@@ -371,7 +385,8 @@ def start_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
     if ray.is_initialized():
         return False
     if address is None:
-        ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
+        # "local": always a new instance, never an attach to another Ray running on the machine (which refuses num_cpus)
+        ray.init(address="local", num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
         ip = ray.util.get_node_ip_address()
         if ip != "127.0.0.1":
             print(f"warning: the embedded Ray instance registered {ip}, not 127.0.0.1: Ray was imported before "
@@ -388,17 +403,27 @@ def ray_node_addresses() -> list[str]:
     return sorted({n["NodeManagerAddress"] for n in ray.nodes() if n["Alive"]})
 
 
+RAY_RETRIES = 1
+"""Times Ray reruns a launch whose worker process or node died, before its row is a failure."""
+
+
 def run_ray(
     launches: Sequence[Launch],
     cpus_per_launch: float = 1.0,
     progress: bool = True,
     on_result: Callable[[LaunchResult], None] | None = None,
+    fn: Callable[[Launch], LaunchResult] = run_launch,
 ) -> list[LaunchResult]:
-    """Run the launches as Ray tasks on the connected Ray instance, in table order."""
+    """Run ``fn`` (default :func:`run_launch`) of every launch as a Ray task on the connected instance, in table order.
+
+    A launch that raises is a failed row with its error. A launch whose worker process or node
+    dies is rerun :data:`RAY_RETRIES` time(s) by Ray, then is a failed row naming the Ray error
+    (``WorkerCrashedError``, ``NodeDiedError``...): every other launch still gets its row.
+    """
     import ray
     from tqdm import tqdm
 
-    task = ray.remote(run_launch).options(num_cpus=cpus_per_launch, max_retries=0)
+    task = ray.remote(fn).options(num_cpus=cpus_per_launch, max_retries=RAY_RETRIES, retry_exceptions=False)
     refs = {task.remote(launch): launch for launch in launches}
     pending = list(refs)
     results: dict[int, LaunchResult] = {}
@@ -409,13 +434,29 @@ def run_ray(
                 launch = refs[ref]
                 try:
                     res = ray.get(ref)
-                except ray.exceptions.RayTaskError as exc:
+                except ray.exceptions.RayTaskError as exc:  # the launch itself raised
                     res = _failed(launch, exc.cause if exc.cause is not None else exc)
+                except ray.exceptions.RayError as exc:  # its worker or node died (after Ray's retries)
+                    res = _failed(launch, RuntimeError(f"{type(exc).__name__} after {RAY_RETRIES} retry: {exc}"))
                 results[launch.index] = res
                 if on_result:
                     on_result(res)
                 bar.update(1)
     return [results[launch.index] for launch in launches]
+
+
+def estimated_seconds(launches: Sequence[Launch], sample: int = 500) -> float:
+    """The budget estimate (:func:`mdep_env.physics.budget.estimate_work`) summed over the launches, CPU seconds.
+
+    Above ``sample`` launches, an evenly spread sample of that many is estimated and scaled.
+    """
+    from mdep_env.physics.budget import estimate_work
+
+    if not launches:
+        return 0.0
+    step = max(1, len(launches) // sample)
+    picked = launches[::step]
+    return sum(estimate_work(launch.scenario, record=None).seconds for launch in picked) * len(launches) / len(picked)
 
 
 # -- the table ----------------------------------------------------------------------------------------
@@ -443,7 +484,7 @@ def write_table(results: Sequence[LaunchResult], keys: Sequence[str], out: str |
     rows = table_rows(results, keys)
     cols = ["index", *keys, *COLUMNS]
     csv_path = outp / "results.csv"
-    with open(csv_path, "w", newline="") as fh:
+    with atomic_write(csv_path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         for row in rows:
@@ -463,7 +504,8 @@ def write_table(results: Sequence[LaunchResult], keys: Sequence[str], out: str |
             arrays[c] = pa.array(vals)
         except (pa.ArrowInvalid, pa.ArrowTypeError):
             arrays[c] = pa.array([repr(v) for v in vals])
-    pq.write_table(pa.table(arrays), outp / "results.parquet")
+    with atomic_path(outp / "results.parquet") as tmp:
+        pq.write_table(pa.table(arrays), tmp)
     paths.append(outp / "results.parquet")
     return paths
 
@@ -486,24 +528,37 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mdep sweep: {line}", file=sys.stderr)
         return 2
     out = Path(a.out) if a.out else Path("out") / f"sweep-{Path(a.grid).stem}"
+    check_writable_folder(out)  # before any launch runs, not after all of them
+    cpu_s = estimated_seconds(launches)
+    if len(launches) > 1:
+        print(f"mdep sweep: {len(launches)} launches, estimated {cpu_s:.3g} CPU-s in all "
+              f"({cpu_s / 3600:.3g} CPU-h; the budget estimate of mdep simulate)", file=sys.stderr)
     t0 = time.perf_counter()
     where = " serially"
-    if a.serial:
-        results = run_serial(launches, progress=not a.no_progress)
-    else:
-        try:
-            started = start_ray(a.address, a.num_cpus)
-        except GridError as exc:
-            print(f"mdep sweep: {exc}", file=sys.stderr)
-            return 2
-        try:
-            where = f" on Ray nodes at {', '.join(ray_node_addresses())}"
-            results = run_ray(launches, grid.cpus_per_launch, progress=not a.no_progress)
-        finally:
-            if started:
-                import ray
+    finished: list[LaunchResult] = []
+    try:
+        if a.serial:
+            results = run_serial(launches, progress=not a.no_progress, on_result=finished.append)
+        else:
+            try:
+                started = start_ray(a.address, a.num_cpus)
+            except GridError as exc:
+                print(f"mdep sweep: {exc}", file=sys.stderr)
+                return 2
+            try:
+                where = f" on Ray nodes at {', '.join(ray_node_addresses())}"
+                results = run_ray(launches, grid.cpus_per_launch, progress=not a.no_progress, on_result=finished.append)
+            finally:
+                if started:
+                    import ray
 
-                ray.shutdown()
+                    ray.shutdown()
+    except BaseException:
+        if finished:  # an interrupt or a lost cluster: keep the table of every launch that finished
+            paths = write_table(sorted(finished, key=lambda r: r.index), grid.keys, out)
+            print(f"mdep sweep: stopped after {len(finished)}/{len(launches)} launches; wrote "
+                  f"{', '.join(str(x) for x in paths)}", file=sys.stderr)
+        raise
     wall = time.perf_counter() - t0
     paths = write_table(results, grid.keys, out)
     failed = [r for r in results if r.error]

@@ -9,7 +9,13 @@ object) and adds the limits a hostile file needs:
   hundred bytes can stand for billions of values ("billion laughs"); the composed
   document is measured with every alias expanded, and recursive aliases are refused;
 * a nesting cap (:data:`MAX_DEPTH`);
-* a duplicated key in any mapping is an error (PyYAML keeps the last silently).
+* a duplicated key in any mapping is an error (PyYAML keeps the last silently);
+* YAML 1.1's other integer and float notations are refused, not read: hexadecimal (``0x1F``),
+  octal (``0o17``, ``017``), binary (``0b101``) and base 60 (``1:30:00``, which YAML 1.1 reads as
+  5400): ``power_W: 0x1F`` meant as text or as 31 W is ambiguous, so the value must be written in
+  decimal (``31``) or quoted (``"0x1F"``);
+* only a regular file is read (a FIFO or a device is refused before it is opened for reading,
+  :mod:`mdep_env.safe_io`).
 
 Every failure is a :class:`YAMLInputError` whose message is one line:
 ``<source>:<line>:<column>: <problem>``.
@@ -17,11 +23,14 @@ Every failure is a :class:`YAMLInputError` whose message is one line:
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from mdep_env.safe_io import UnsafeInputError, read_bytes
 
 __all__ = [
     "MAX_DEPTH",
@@ -48,6 +57,9 @@ MAX_DEPTH = 64
 """Deepest nesting of sequences and mappings."""
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
+# YAML 1.1 notations read as numbers that YAML 1.2 (and a reader of the file) would not: refused
+_ODD_INT = re.compile(r"^[-+]?(0[xob]|0[0-7_]+$|[0-9][0-9_]*(:[0-5]?[0-9])+$)")
+_ODD_FLOAT = re.compile(r"^[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+\.")
 
 
 class YAMLInputError(ValueError):
@@ -87,6 +99,25 @@ class _BoundedLoader(yaml.SafeLoader):
             _check_expansion(node)
         return node
 
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        if _ODD_INT.match(node.value):
+            raise yaml.constructor.ConstructorError(
+                None, None,
+                f"{node.value[:40]!r} is a YAML 1.1 hexadecimal, octal, binary or base-60 number; not read: "
+                "write it in decimal, or quote it for text",
+                node.start_mark,
+            )
+        return super().construct_yaml_int(node)
+
+    def construct_yaml_float(self, node: yaml.ScalarNode) -> float:
+        if _ODD_FLOAT.match(node.value):
+            raise yaml.constructor.ConstructorError(
+                None, None,
+                f"{node.value[:40]!r} is a YAML 1.1 base-60 number; not read: write it in decimal, or quote it for text",
+                node.start_mark,
+            )
+        return super().construct_yaml_float(node)
+
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: dict[Any, Any] = {}
         for key_node, _ in node.value:
@@ -107,6 +138,10 @@ class _BoundedLoader(yaml.SafeLoader):
                         key_node.start_mark,
                     )
         return super().construct_mapping(node, deep=deep)
+
+
+_BoundedLoader.add_constructor("tag:yaml.org,2002:int", _BoundedLoader.construct_yaml_int)
+_BoundedLoader.add_constructor("tag:yaml.org,2002:float", _BoundedLoader.construct_yaml_float)
 
 
 def _check_expansion(root: yaml.Node) -> None:
@@ -201,17 +236,16 @@ def load_yaml_text(text: str | bytes, source: str) -> Any:
 def load_yaml_file(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> Any:
     """Read and parse a YAML file of at most ``max_bytes`` bytes (see :func:`load_yaml_text`).
 
-    The size is checked before parsing, on what is actually read (a FIFO or a
-    device reports no size), so a huge file costs at most ``max_bytes`` of memory.
+    Only a regular file is read (:func:`mdep_env.safe_io.read_bytes`: a FIFO would block, a
+    device never end); its size is checked before parsing, so a huge file costs nothing.
     """
     p = Path(path)
     try:
-        with open(p, "rb") as fh:
-            raw = fh.read(max_bytes + 1)
+        raw = read_bytes(p, max_bytes)
+    except UnsafeInputError as exc:
+        raise YAMLInputError(str(exc)) from None
     except OSError as exc:
         raise YAMLInputError(f"{p}: cannot be read ({exc.strerror or type(exc).__name__})") from None
-    if len(raw) > max_bytes:
-        raise YAMLInputError(f"{p}: larger than {max_bytes} bytes; allowed at most {max_bytes} bytes")
     return load_yaml_text(raw, str(p))
 
 
@@ -221,11 +255,9 @@ def key_lines(path: str | Path) -> dict[str, int]:
     Used to put a line number on a validation error that names a field.
     """
     try:
-        raw = Path(path).read_bytes()[: MAX_FILE_BYTES + 1]
-        if len(raw) > MAX_FILE_BYTES:
-            return {}
+        raw = read_bytes(path, MAX_FILE_BYTES)
         root = yaml.compose(raw, Loader=yaml.SafeLoader)
-    except (OSError, yaml.YAMLError, RecursionError, ValueError):
+    except (OSError, yaml.YAMLError, RecursionError, ValueError):  # UnsafeInputError is a ValueError
         return {}
     out: dict[str, int] = {}
     if not isinstance(root, yaml.MappingNode):
