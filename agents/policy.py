@@ -10,6 +10,7 @@ folder (agents/policies/*) carries ``SHA256SUMS``, verified before anything is l
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +33,9 @@ PASS_THROUGH_WRAPPERS = ("SafetyMarginReward", "FrameStackObservation")
 
 
 def _is_shipped(folder: Path) -> bool:
-    return folder.resolve().parent == SHIPPED_POLICIES_DIR
+    """Whether ``folder`` is under agents/policies/, as named or once resolved (a symlinked folder counts)."""
+    named = Path(os.path.abspath(folder)).parent.resolve()
+    return SHIPPED_POLICIES_DIR in (named, folder.resolve().parent)
 
 
 def run_hyperparameters(cfg: Path) -> dict:
@@ -99,6 +102,11 @@ class PPOPolicy(Policy):
         npz = self.run_dir / stats
         if npz.exists():
             self.vecnorm = NormalizationStats.load(npz)
+            if self.vecnorm.obs_mean.shape != self.model.observation_space.shape:
+                raise UnsafeFileError(
+                    f"{npz}: statistics for observations of shape {self.vecnorm.obs_mean.shape}; "
+                    f"the model takes {self.model.observation_space.shape}"
+                )
         elif npz.with_suffix(".pkl").exists():
             pkl = npz.with_suffix(".pkl")
             raise UnsafeFileError(

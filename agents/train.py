@@ -644,4 +644,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mdep_env.cli_errors import run_command
+
+    sys.exit(run_command(main, "python -m agents.train"))

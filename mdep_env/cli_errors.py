@@ -3,9 +3,11 @@
 Every command (``mdep ...``, ``python -m mdep_env.studies.*``, ``python -m agents.*``)
 parses its arguments with :class:`ArgumentParser` and runs under :func:`run_command`.
 
-Exit codes: 0 success, 1 a simulation that failed at run time (the solver gave up),
-2 a bad input (arguments, scenario, YAML, a file that cannot be read or written),
-130 interrupted. ``MDEP_TRACEBACK=1`` re-raises instead, for debugging.
+Exit codes: 0 success, 1 a simulation that failed at run time (the solver gave up) or an
+internal failure, 2 a bad input (arguments, scenario, YAML, a file that cannot be read or
+written or is refused by :mod:`mdep_env.safe_io`), 130 interrupted. An internal failure (any
+other exception) is one line naming the exception and a log file holding its traceback (in
+``platformdirs.user_log_dir("mdep-env")``). ``MDEP_TRACEBACK=1`` re-raises instead, for debugging.
 """
 
 from __future__ import annotations
@@ -14,12 +16,16 @@ import argparse
 import math
 import os
 import sys
+import time
+import traceback
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
+from mdep_env.safe_io import UnsafeInputError, write_text_atomic
 from mdep_env.scenario import ScenarioError
 from mdep_env.yaml_input import YAMLInputError
 
-__all__ = ["ArgumentParser", "UsageError", "bounded_float", "bounded_int", "run_command"]
+__all__ = ["ArgumentParser", "UsageError", "bounded_float", "bounded_int", "log_internal_failure", "run_command"]
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -90,6 +96,22 @@ def bounded_float(
     return parse
 
 
+def log_internal_failure(prog: str, exc: BaseException) -> str:
+    """Write ``exc``'s traceback to a log file; return the one line to print (naming the file)."""
+    import platformdirs
+
+    what = f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:500]
+    text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    name = f"{prog.removeprefix('python -m ').replace(' ', '-')}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+    try:
+        folder = Path(platformdirs.user_log_dir("mdep-env"))
+        folder.mkdir(parents=True, exist_ok=True)
+        log = write_text_atomic(folder / name, f"{prog}\n{text}")
+    except OSError as log_exc:  # a full disk: the traceback goes to stderr after all
+        return f"{prog}: internal error: {what} (no log written: {log_exc.strerror}); traceback:\n{text}"
+    return f"{prog}: internal error: {what} (traceback in {log})"
+
+
 def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv: Sequence[str] | None = None) -> int:
     """Run ``main(argv)`` and return its exit code; input errors become one line on stderr (see module doc).
 
@@ -100,7 +122,7 @@ def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv:
         return int(main(None if argv is None else list(argv)) or 0)
     try:
         return int(main(None if argv is None else list(argv)) or 0)
-    except (ScenarioError, YAMLInputError, UsageError) as exc:
+    except (ScenarioError, YAMLInputError, UsageError, UnsafeInputError) as exc:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # a path that cannot be read or written
@@ -117,4 +139,7 @@ def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv:
         if exc.code is None or isinstance(exc.code, int):
             return int(exc.code or 0)
         print(exc.code, file=sys.stderr)
+        return EXIT_FAILED
+    except Exception as exc:  # noqa: BLE001 - an internal failure: one line, the traceback in a log
+        print(log_internal_failure(prog, exc), file=sys.stderr)
         return EXIT_FAILED
