@@ -38,6 +38,7 @@ import numpy as np
 
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.stats import iqm_interval, mean_interval, paired_difference
+from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, write_text_atomic
 
 __all__ = ["SHIPPED", "baselines", "evaluate_task", "main"]
 
@@ -483,14 +484,15 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--episodes = {a.episodes} is out of range; allowed [1, 100000]")
     if a.seed_offset < 10_000:
         ap.error(f"--seed-offset = {a.seed_offset} is out of range; allowed >= 10000 (held-out seeds)")
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_writable_folder(Path(a.out))
     if a.keep and not a.update:
         ap.error("--keep needs --update (it keeps rows of DIR/results.json)")
     results = {}
     earlier = {}
     if a.update and (out / "results.json").exists():
-        earlier = json.loads((out / "results.json").read_text())
+        earlier = read_json(out / "results.json")
+        if not isinstance(earlier, dict) or not all(isinstance(v, dict) for v in earlier.values()):
+            raise UnsafeInputError(f"{out}/results.json: not a benchmark results file (a mapping of tasks)")
         results = {k: v for k, v in earlier.items() if k not in tasks}
     t0 = time.time()
     for t in tasks:
@@ -503,8 +505,8 @@ def main(argv: list[str] | None = None) -> int:
         results = {k: results[k] for k in TASKS if k in results}  # tables in the tasks' order
         _learning_curves(results[t], t, out)
         _oracle_convergence(t, seeds, out)
-    (out / "results.json").write_text(json.dumps(results, indent=1))
-    (out / "results.md").write_text(markdown(results))
+    write_text_atomic(out / "results.json", json.dumps(results, indent=1))
+    write_text_atomic(out / "results.md", markdown(results))
     _figure(results, out)
     print(markdown(results))
     print(f"wrote {out}/results.json, results.md, safe_scores.png ({time.time() - t0:.0f} s)")
@@ -512,4 +514,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "python -m agents.benchmark"))

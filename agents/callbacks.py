@@ -48,45 +48,35 @@ class AtomicEvalCallback(EvalCallback):
     """SB3's ``EvalCallback`` whose ``evaluations.npz`` and ``best_model.zip`` are replaced atomically.
 
     SB3 writes both in place (``np.savez``, ``model.save``): a full disk or a kill mid-write leaves a
-    truncated file that a ``--resume`` cannot read. Here SB3 writes them under temporary names in
-    the same folder (``log_path`` and ``best_model_save_path`` redirected), and each is renamed over
-    the real file after it is complete; a failed write leaves the previous file intact.
+    truncated file that a ``--resume`` cannot read. Here SB3 writes the history under a temporary
+    name in the same folder (``log_path`` redirected), renamed over ``evaluations.npz`` once
+    complete, and the best model is saved by this class through :func:`mdep_env.safe_io.atomic_path`;
+    a failed write leaves the previous file intact.
     """
 
     def __init__(self, eval_env, *args, log_path: str, best_model_save_path: str | None = None, **kwargs) -> None:
-        super().__init__(eval_env, *args, log_path=log_path, best_model_save_path=best_model_save_path, **kwargs)
+        super().__init__(eval_env, *args, log_path=log_path, best_model_save_path=None, **kwargs)
         self.run_dir = Path(log_path)
         self.log_path = str(self.run_dir / ".evaluations.tmp")  # np.savez adds .npz
         self._best_dir = Path(best_model_save_path) if best_model_save_path is not None else None
-        if self._best_dir is not None:
-            self.best_model_save_path = str(self._best_dir / ".best_model.tmp")  # a folder: SB3 saves best_model.zip in it
-
-    def _promote(self, tmp: Path, dest: Path) -> None:
-        if tmp.exists():
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, dest)
 
     def _on_step(self) -> bool:
+        tmp = Path(self.log_path + ".npz")
+        best_before = self.best_mean_reward
         try:
             go_on = super()._on_step()
+            if tmp.exists():
+                with open(tmp, "rb+") as fh:
+                    os.fsync(fh.fileno())
+                os.replace(tmp, self.run_dir / "evaluations.npz")
         except BaseException:
-            Path(self.log_path + ".npz").unlink(missing_ok=True)
-            if self._best_dir is not None:
-                (Path(self.best_model_save_path) / "best_model.zip").unlink(missing_ok=True)
+            tmp.unlink(missing_ok=True)
             raise
-        self._promote(Path(self.log_path + ".npz"), self.run_dir / "evaluations.npz")
-        if self._best_dir is not None:
-            self._promote(Path(self.best_model_save_path) / "best_model.zip", self._best_dir / "best_model.zip")
+        if self._best_dir is not None and self.best_mean_reward > best_before:
+            self._best_dir.mkdir(parents=True, exist_ok=True)
+            with atomic_path(self._best_dir / "best_model.zip") as best:
+                self.model.save(best)
         return go_on
-
-    def _on_training_end(self) -> None:
-        if self._best_dir is not None:
-            try:
-                os.rmdir(self.best_model_save_path)
-            except OSError:
-                pass  # not empty or already gone
-        super()._on_training_end()
 
 
 class CheckpointSaver(BaseCallback):

@@ -13,6 +13,7 @@ other exception) is one line naming the exception and a log file holding its tra
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import os
 import sys
@@ -127,6 +128,8 @@ def run_command(main: Callable[[list[str] | None], int | None], prog: str, argv:
         return EXIT_USAGE
     except OSError as exc:  # a path that cannot be read or written
         text = f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else str(exc)
+        if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT):
+            text += " (the disk is full or a file size limit is reached; what was saved before is intact)"
         print(f"{prog}: error: {' '.join(text.split())}", file=sys.stderr)
         return EXIT_USAGE
     except FloatingPointError as exc:  # the solver gave up on a valid scenario
