@@ -407,6 +407,10 @@ RAY_RETRIES = 1
 """Times Ray reruns a launch whose worker process or node died, before its row is a failure."""
 
 
+def _apply(fn: Callable[[Launch], LaunchResult], launch: Launch) -> LaunchResult:
+    return fn(launch)  # a Ray task of any callable (ray.remote takes functions only, not partials)
+
+
 def run_ray(
     launches: Sequence[Launch],
     cpus_per_launch: float = 1.0,
@@ -423,8 +427,8 @@ def run_ray(
     import ray
     from tqdm import tqdm
 
-    task = ray.remote(fn).options(num_cpus=cpus_per_launch, max_retries=RAY_RETRIES, retry_exceptions=False)
-    refs = {task.remote(launch): launch for launch in launches}
+    task = ray.remote(_apply).options(num_cpus=cpus_per_launch, max_retries=RAY_RETRIES, retry_exceptions=False)
+    refs = {task.remote(fn, launch): launch for launch in launches}
     pending = list(refs)
     results: dict[int, LaunchResult] = {}
     with tqdm(total=len(pending), disable=not progress, desc="launches", unit="launch") as bar:
