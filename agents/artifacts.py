@@ -513,10 +513,11 @@ def load_replay_buffer(buffer, path: str | Path) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m agents.artifacts convert PKL NPZ`` | ``checksums FOLDER`` | ``verify FOLDER``."""
-    import argparse
     import sys
 
-    ap = argparse.ArgumentParser(prog="python -m agents.artifacts", description="run and policy folder files")
+    from mdep_env.cli_errors import ArgumentParser
+
+    ap = ArgumentParser(prog="python -m agents.artifacts", description="run and policy folder files")
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("convert", help="vecnormalize.pkl -> .npz (UNPICKLES the file: trusted files only)")
     c.add_argument("pkl")
@@ -540,4 +541,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "python -m agents.artifacts"))

@@ -41,6 +41,7 @@ __all__ = [
     "load_cache",
     "make_baseline",
     "optimise_open_loop",
+    "schedule_segment",
     "search_best_constant",
 ]
 
@@ -177,6 +178,32 @@ class FeedbackHeuristic(Policy):
         self._hist[-1] = (t, float(power_fraction))
 
 
+def edge_steps(edges_s, dt_s: float) -> np.ndarray:
+    """Schedule edges (s) as control steps: step ``k`` (the interval from ``k dt``) is in segment ``i``
+    when ``edge_steps[i] <= k < edge_steps[i + 1]``. An edge on the control grid (to 1e-9 relative)
+    is that step; one between grid points starts at the first step that begins after it."""
+    e = np.asarray(edges_s, dtype=float) / float(dt_s)
+    near = np.rint(e)
+    on_grid = np.abs(e - near) <= 1e-9 * np.maximum(1.0, np.abs(e))
+    return np.where(on_grid, near, np.ceil(e)).astype(np.int64)
+
+
+def schedule_segment(edges_s, step: int, dt_s: float) -> int:
+    """The segment of a piecewise-constant schedule (edges in s) in force during control step ``step``.
+
+    By the integer step, never by a float clock compared with the edges: the ground clock
+    reaches an edge a few ulps early or late depending on the solver's step ends, and
+    ``searchsorted(edges, t)`` then picks the neighbouring segment (issue 25).
+    """
+    i = int(np.searchsorted(edge_steps(edges_s, dt_s), int(step), side="right")) - 1
+    return min(max(i, 0), len(edges_s) - 2)
+
+
+def control_step(t_s: float, dt_s: float) -> int:
+    """The control step that starts at ground time ``t_s`` (a multiple of ``dt_s`` up to rounding)."""
+    return int(round(float(t_s) / float(dt_s)))
+
+
 class OpenLoopSchedule(Policy):
     """Piecewise-constant power in time and a cut-off schedule in time (no feedback).
 
@@ -209,17 +236,20 @@ class OpenLoopSchedule(Policy):
         if name:
             self.name = name
 
-    def power_at(self, t: float) -> float:
-        i = int(np.searchsorted(self.edges, t, side="right")) - 1
-        return self.power[min(max(i, 0), len(self.power) - 1)]
+    def power_at_step(self, step: int, dt_s: float) -> float:
+        """The power fraction of control step ``step`` (of ``dt_s`` seconds)."""
+        return self.power[schedule_segment(self.edges, step, dt_s)]
 
     def cutoff_at(self, t: float) -> float:
+        # continuous in t (an interpolated beta): a clock a few ulps off moves it by as little
         b = float(np.interp(t + self.lead_s, self.t_table, self.beta_table))
         return self.margin * cutoff_threshold(b)
 
     def controls(self, obs, info):
         t = _time(obs, info, self._env)
-        return {"power_fraction": self.power_at(t), "cutoff_ratio": self.cutoff_at(t), "focus_ratio": 1.0}
+        dt = float(self._env.unwrapped.options["control_interval_s"])
+        power = self.power_at_step(control_step(t, dt), dt)
+        return {"power_fraction": power, "cutoff_ratio": self.cutoff_at(t), "focus_ratio": 1.0}
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -316,7 +346,8 @@ def optimise_open_loop(
     Variables: the power of each segment (10) and the cut-off margin. Objective: maximise
     Delta v/c - penalty x max(0, T_peak / (safety T_limit) - 1) - [terminated]. The cut-off
     follows the threshold on the nominal beta(t) of the best schedule so far (re-tabulated
-    between the stages, fixed during each evaluation). Start: the feedback heuristic's realised
+    between the stages, fixed during each evaluation); the result is the best schedule seen safe
+    (peak below ``safety`` x the limit), with the table it was seen safe with. Start: the feedback heuristic's realised
     power averaged over the segments. Method: coordinate ascent (bisect each segment's highest
     safe power, in time order, two sweeps, for cut-off margins 1.004, 1.007, 1.01), then a bounded
     scipy Powell polish; ~1000 episodes (~1 min).
@@ -327,15 +358,16 @@ def optimise_open_loop(
     t0 = time.time()
     fb = _episode(env, FeedbackHeuristic(p_first=0.7))
     n = len(edges) - 1
-    t = np.asarray(fb.t_s[:-1])
-    p_fb = np.asarray(fb.power_fraction[1:])
-    x0 = []
-    for i in range(n):
-        sel = (t >= edges[i]) & (t < edges[i + 1])
-        x0.append(float(p_fb[sel].mean()) if sel.any() else 1.0)
+    dt = float(env.unwrapped.options["control_interval_s"])
+    p_fb = np.asarray(fb.power_fraction[1:])  # the power in force during each control step
+    seg = np.array([schedule_segment(edges, k, dt) for k in range(p_fb.size)])
+    x0 = [float(p_fb[seg == i].mean()) if (seg == i).any() else 1.0 for i in range(n)]
     x0.append(1.005)
     tab = {"t": list(fb.t_s), "b": list(fb.beta)}
     best = {"f": math.inf, "x": None, "rec": None}
+    # the schedule shipped: the best one seen safe, with the cut-off table it was seen safe with
+    # (the penalised best can pass the limit by a little, and re-tabulating beta(t) moves the cut-off)
+    safest = {"dv": -math.inf, "x": None, "tab": None}
 
     def f(x):
         pol = _schedule_from(x, edges, tab["t"], tab["b"], n)
@@ -344,6 +376,8 @@ def optimise_open_loop(
         val = -r.delta_v_over_c + penalty * max(0.0, r.T_peak_K / (safety * lim) - 1.0) + (1.0 if r.terminated else 0.0)
         if val < best["f"]:
             best.update(f=val, x=np.array(x), rec=r)
+        if not r.terminated and r.T_peak_K < safety * lim and r.delta_v_over_c > safest["dv"]:
+            safest.update(dv=r.delta_v_over_c, x=np.array(x), tab=dict(tab))
         return val
 
     def safe_val(x):
@@ -357,9 +391,16 @@ def optimise_open_loop(
     #    each segment's highest safe power in time order (two sweeps), for a few cut-off margins
     x = np.array(x0)
     for margin in (1.004, 1.007, 1.01):
-        x = np.array(best["x"]) if best["x"] is not None else np.array(x0)
+        x = np.array(safest["x"]) if safest["x"] is not None else np.array(x0)
         x[n] = margin
-        if not safe_val(x)[0]:
+        # the segment means of a thermostat's power need not be safe: scale them down until they are
+        for scale in (1.0, 0.95, 0.9, 0.8, 0.7, 0.5):
+            y = x.copy()
+            y[:n] *= scale
+            if safe_val(y)[0]:
+                x = y
+                break
+        else:
             continue
         for _ in range(2):
             for i in range(n):
@@ -384,7 +425,9 @@ def optimise_open_loop(
     minimize(f, best["x"], method="Powell", bounds=bounds, options={"maxfev": maxfev, "xtol": 1e-3, "ftol": 1e-7})
     tab = {"t": list(best["rec"].t_s), "b": list(best["rec"].beta)}
     best["f"] = f(best["x"])
-    pol = _schedule_from(best["x"], edges, tab["t"], tab["b"], n)
+    if safest["x"] is None:
+        raise RuntimeError("optimise_open_loop: no safe schedule was found")
+    pol = _schedule_from(safest["x"], edges, safest["tab"]["t"], safest["tab"]["b"], n)
     r = _episode(env, pol)
     env.close()
     out = {
@@ -456,13 +499,21 @@ def make_baseline(name: str) -> Policy:
     return pol
 
 
-if __name__ == "__main__":  # python -m agents.baselines: recompute the cache
-    import argparse
+def main(argv: list[str] | None = None) -> int:
+    """``python -m agents.baselines [--only best_constant|open_loop]``: recompute the cached baselines."""
+    from mdep_env.cli_errors import ArgumentParser
 
-    ap = argparse.ArgumentParser(description="recompute configs/ppo/baselines.json")
+    ap = ArgumentParser(prog="python -m agents.baselines", description="recompute the cached best constant and open loop")
     ap.add_argument("--only", choices=["best_constant", "open_loop"], default=None)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.only in (None, "best_constant"):
         print(best_constant(recompute=True).__dict__)
     if a.only in (None, "open_loop"):
         print(open_loop(recompute=True).to_dict()["power"])
+    return 0
+
+
+if __name__ == "__main__":
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "python -m agents.baselines"))

@@ -25,7 +25,6 @@ tables) and figures (``DIR/safe_scores.png``, ``DIR/learning_curves_<task>.png``
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -457,9 +456,10 @@ def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None
 
 def main(argv: list[str] | None = None) -> int:
     from agents.controllers.learned import use_one_torch_thread
+    from mdep_env.cli_errors import ArgumentParser
     from mdep_env.envs.tasks import TASKS
 
-    ap = argparse.ArgumentParser(description="run the benchmark on held-out seeds")
+    ap = ArgumentParser(prog="python -m agents.benchmark", description="run the benchmark on held-out seeds")
     ap.add_argument("--tasks", nargs="+", default=["all"], help=f"'all' or ids of {', '.join(TASKS)}")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed-offset", type=int, default=10_000)

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 
 from agents.common import EpisodeRecord, run_episode
+from mdep_env.cli_errors import UsageError
+from mdep_env.safe_io import atomic_path, check_writable_folder, write_json_atomic, write_text_atomic
 
 __all__ = ["DEFAULT_POLICIES", "DEFAULT_SCENARIOS", "evaluate", "load_policy", "markdown_table", "summarise"]
 
@@ -74,6 +76,18 @@ def load_policy(spec: str):
     )
 
 
+def _load_or_refuse(spec: str):
+    """:func:`load_policy`, with every bad policy (unknown name, bad folder or file) as one-line UsageError."""
+    from agents.artifacts import ChecksumError, UnsafeFileError
+    from agents.literals import LiteralError
+    from agents.train_config import ConfigError
+
+    try:
+        return load_policy(spec)
+    except (ValueError, KeyError, ChecksumError, UnsafeFileError, ConfigError, LiteralError, OSError) as exc:
+        raise UsageError(f"--policies {spec}: {' '.join(str(exc).split())}") from None
+
+
 def summarise(records: list[EpisodeRecord]) -> dict[str, Any]:
     """Mean and spread of the table's quantities over episodes."""
     dv = np.array([r.delta_v_over_c for r in records])
@@ -113,6 +127,16 @@ def markdown_table(results: dict[str, dict[str, dict[str, Any]]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _save_figure(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=90, format="png")
+    finally:
+        plt.close(fig)
+
+
 def plot_episodes(records: list[EpisodeRecord], path: Path, title: str, n: int = 5) -> None:
     import matplotlib
 
@@ -138,8 +162,7 @@ def plot_episodes(records: list[EpisodeRecord], path: Path, title: str, n: int =
     axes[3].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save_figure(fig, path)
 
 
 def plot_comparison(recs_by_policy: dict[str, list[EpisodeRecord]], path: Path, title: str, seed_index: int = 0) -> None:
@@ -172,8 +195,7 @@ def plot_comparison(recs_by_policy: dict[str, list[EpisodeRecord]], path: Path, 
     axes[0].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save_figure(fig, path)
 
 
 def evaluate(
@@ -191,10 +213,12 @@ def evaluate(
 
     import mdep_env  # noqa: F401
 
-    outp = Path(out) if out else None
-    if outp:
-        outp.mkdir(parents=True, exist_ok=True)
-    pols = [load_policy(p) if isinstance(p, str) else p for p in policies]
+    outp = check_writable_folder(out) if out else None  # before any episode runs
+    unknown = [s for s in scenarios if s not in gym.registry]
+    if unknown:
+        mdep_ids = sorted(k for k in gym.registry if k.startswith("MDEP"))
+        raise UsageError(f"--scenarios: unknown env id(s) {', '.join(unknown)}; allowed {', '.join(mdep_ids)}")
+    pols = [_load_or_refuse(p) if isinstance(p, str) else p for p in policies]
     results: dict[str, dict[str, dict[str, Any]]] = {}
     records: dict[str, dict[str, list[EpisodeRecord]]] = {}
     for scen in scenarios:
@@ -219,17 +243,16 @@ def evaluate(
         if outp and figures:
             plot_comparison(records[scen], outp / f"compare__{scen}.png", f"seed {seed_offset} on {scen}")
     if outp:
-        (outp / "results.md").write_text(markdown_table(results))
-        with open(outp / "episodes.json", "w") as fh:
-            json.dump({sc: {p: [r.summary() for r in rs] for p, rs in d.items()} for sc, d in records.items()}, fh)
-        with open(outp / "results.json", "w") as fh:
-            json.dump(results, fh, indent=1)
+        write_text_atomic(outp / "results.md", markdown_table(results))
+        episodes = {sc: {p: [r.summary() for r in rs] for p, rs in d.items()} for sc, d in records.items()}
+        write_json_atomic(outp / "episodes.json", episodes, indent=None)
+        write_json_atomic(outp / "results.json", results, indent=1)
     return results, records
 
 
 def main(argv: list[str] | None = None) -> int:
     from agents.controllers.learned import use_one_torch_thread
-    from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int
+    from mdep_env.cli_errors import ArgumentParser, bounded_int
 
     ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0])
     ap.add_argument("--policies", nargs="+", default=list(DEFAULT_POLICIES))

@@ -37,7 +37,6 @@ configuration), are written to ``<out>/results.md`` and ``<out>/results.json``; 
 
 from __future__ import annotations
 
-import argparse
 import copy
 import json
 import shutil
@@ -537,12 +536,14 @@ def markdown(table: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.sweep", description=__doc__.split("\n\n")[0])
+    from mdep_env.cli_errors import ArgumentParser, bounded_int
+
+    ap = ArgumentParser(prog="python -m agents.sweep", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", required=True, help="sweep YAML, e.g. configs/sweeps/tiny.yaml")
     ap.add_argument("--address", default=None, help="attach to a running Ray cluster: auto, HOST:PORT or ray://HOST:PORT")
     ap.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name>); shared storage on a cluster")
     ap.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
-    ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of the embedded Ray instance (default: all)")
+    ap.add_argument("--num-cpus", type=bounded_int(1, 4096), default=None, help="CPUs of the embedded Ray (default: all)")
     a = ap.parse_args(argv)
     from mdep_env.sweep import prepare_embedded
 
@@ -551,9 +552,6 @@ def main(argv: list[str] | None = None) -> int:
         import ray  # noqa: F401
     except ImportError:
         print("agents.sweep: Ray is not installed: pip install 'mdep-env[ray]'", file=sys.stderr)
-        return 2
-    if a.num_cpus is not None and a.num_cpus < 1:
-        print(f"agents.sweep: --num-cpus = {a.num_cpus} is out of range; allowed >= 1", file=sys.stderr)
         return 2
     try:
         table = run_sweep(a.config, a.out, a.address, a.resume, a.num_cpus)
@@ -565,4 +563,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mdep_env.cli_errors import run_command
+
+    sys.exit(run_command(main, "python -m agents.sweep"))

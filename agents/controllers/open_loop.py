@@ -25,5 +25,5 @@ class NominalOpenLoop(GroundPolicy):
         self.schedule = open_loop()
 
     def controls(self, view: GroundView) -> dict[str, float]:
-        t = view.t_s
-        return {"power_fraction": self.schedule.power_at(t), "cutoff_ratio": self.schedule.cutoff_at(t)}
+        power = self.schedule.power_at_step(view.step, self.setup.control_interval_s)  # by step: see schedule_segment
+        return {"power_fraction": power, "cutoff_ratio": self.schedule.cutoff_at(view.t_s)}

@@ -19,7 +19,6 @@ Cache: ``agents/oracle_cache/<task id>.json`` maps each seed to its result;
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -29,6 +28,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.baselines import schedule_segment
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
@@ -71,8 +71,7 @@ class ScheduleOracle(PrivilegedPolicy):
 
     def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
         c = self.h.controls(view.obs, info)
-        t = float(info["t_s"])
-        i = min(max(int(np.searchsorted(self.edges, t, side="right")) - 1, 0), self.caps.size - 1)
+        i = schedule_segment(self.edges, view.step, self.setup.control_interval_s)  # by step, not by clock
         p = min(c["power_fraction"], float(self.caps[i]))
         self.h.commit(p)
         c = {"power_fraction": p, "cutoff_ratio": c["cutoff_ratio"], "focus_ratio": 1.0}
@@ -217,8 +216,11 @@ def _seeds(text: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="fill the oracle cache (agents/oracle_cache/<task>.json)")
-    ap.add_argument("--task", required=True)
+    from mdep_env.cli_errors import ArgumentParser
+    from mdep_env.envs.tasks import TASKS
+
+    ap = ArgumentParser(prog="python -m agents.controllers.oracle", description="fill the oracle cache of a task")
+    ap.add_argument("--task", required=True, choices=list(TASKS))
     ap.add_argument("--seeds", required=True, help="e.g. 10000-10099 or 10000,10001")
     ap.add_argument("--recompute", action="store_true", help="recompute cached seeds too")
     a = ap.parse_args(argv)
@@ -236,4 +238,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "python -m agents.controllers.oracle"))

@@ -80,11 +80,10 @@ def save_tuned(env_id: str, key: str, value: dict[str, Any]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: regenerate configs/tasks/*.json."""
-    import argparse
-
+    from mdep_env.cli_errors import ArgumentParser
     from mdep_env.envs.tasks import TASKS
 
-    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap = ArgumentParser(prog="python -m agents.controllers.tuning", description=main.__doc__)
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     ap.add_argument("--only", nargs="+", default=["best_constant", "thermostat", "predictive_thermostat"])
     a = ap.parse_args(argv)
@@ -101,4 +100,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from mdep_env.cli_errors import run_command
+
+    raise SystemExit(run_command(main, "python -m agents.controllers.tuning"))

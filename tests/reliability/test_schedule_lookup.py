@@ -1,0 +1,53 @@
+"""Schedules are looked up by control step, never by a float clock compared with edges on the control grid.
+
+The ground clock reaches a grid time a few ulps early or late, depending on where the solver's step ends
+land (issue 25: 15-20 s read t = 14.999999999999998 and applied the 10-15 s power).
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from agents.baselines import OpenLoopSchedule
+from agents.controllers.ground import GroundView
+from agents.controllers.open_loop import NominalOpenLoop
+
+EDGES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 75.0, 500.0)
+POWER = [0.1 * (i + 1) for i in range(10)]
+DT = 5.0
+# the segment the schedule means for each control step (step k covers [5 k, 5 k + 5) s)
+SEGMENT_OF_STEP = {0: 0, 1: 1, 2: 2, 3: 3, 4: 4, 5: 5, 6: 6, 7: 6, 8: 7, 9: 7, 10: 8, 15: 9, 99: 9}
+
+
+def _clocks(step: int) -> list[float]:
+    """The grid time of ``step`` and its neighbours a few ulps either side."""
+    t = step * DT
+    below = [t]
+    above = [t]
+    for _ in range(4):
+        below.append(math.nextafter(below[-1], -math.inf))
+        above.append(math.nextafter(above[-1], math.inf))
+    return [*below, *above[1:], t - 1.2e-13 * max(t, 1.0)]  # 24.9999999999999 (the issue's clock)
+
+
+def test_an_open_loop_schedule_applies_the_intended_power_at_a_clock_a_few_ulps_off():
+    sched = OpenLoopSchedule(POWER, EDGES, 1.01, [0.0, 500.0], [0.0, 0.1])
+    sched._env = SimpleNamespace(unwrapped=SimpleNamespace(options={"control_interval_s": DT}))
+    for step, seg in SEGMENT_OF_STEP.items():
+        want = POWER[seg]
+        for t in _clocks(step):
+            got = sched.controls(np.zeros(8), {"t_s": t})["power_fraction"]
+            assert got == want, (step, t, got, want)
+
+
+def test_the_nominal_open_loop_uses_the_decision_count():
+    pol = NominalOpenLoop()
+    assert tuple(pol.schedule.edges) == EDGES
+    pol.setup = SimpleNamespace(control_interval_s=DT)
+    for step, seg in SEGMENT_OF_STEP.items():
+        for t in _clocks(step):
+            view = GroundView(obs=np.zeros(8), t_s=t, step=step)
+            assert pol.controls(view)["power_fraction"] == pol.schedule.power[seg], (step, t)
