@@ -109,6 +109,10 @@ def _scale_reflectance(m: Mirror, f: float) -> Mirror:
 # ---------------------------------------------------------------- the environment
 
 
+T_FINAL_KEY = "launch.t_final_s"
+"""The override a reset cannot honour (the horizon sets the step count and the observation scale)."""
+
+
 class MDEPEnv(gym.Env):
     r"""A laser launch of a lightsail with photon recycling (MDEP), controlled from the ground.
 
@@ -578,6 +582,13 @@ class MDEPEnv(gym.Env):
                         f"options.overrides key {short_repr(key)} is not a scenario field; "
                         f"allowed sections {', '.join(SCHEMA)}"
                     )
+            t_f = ov.get(T_FINAL_KEY, self._t_f)
+            if isinstance(t_f, bool) or not isinstance(t_f, (int, float)) or float(t_f) != self._t_f:
+                raise ScenarioError(
+                    f"options.overrides key {T_FINAL_KEY!r} = {short_repr(t_f)} cannot change at reset: the "
+                    f"episode's horizon, step count and observation scale are fixed when the env is made "
+                    f"({self._t_f:g} s); pass it to gymnasium.make(..., overrides=...) instead"
+                )
             overrides = dict(ov)
             if overrides:
                 self._check_box(rand, self.scenario.replace(overrides), where)
