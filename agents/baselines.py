@@ -18,7 +18,6 @@ cut-off 1.01 x threshold), and :func:`make_baseline` / :data:`BASELINES` by name
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.cache import load_layered, save_cached
 from agents.common import OBS_BETA, OBS_ELAPSED, Policy, cutoff_threshold, run_episode
 from mdep_env.config_dir import config_dir
 
@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 CACHE_PATH = config_dir() / "ppo" / "baselines.json"
+"""The shipped cached baselines (read only); a recomputation writes to the user cache (:mod:`agents.cache`)."""
 
 # the "feedback" baseline's temperature set point (x T_limit): 0.985 (the class default, which the
 # shipped PPO residual policy is built on) let one of 60 randomised launches pass the limit by 2 K
@@ -449,16 +450,12 @@ def optimise_open_loop(
 
 
 def load_cache(path: Path | str = CACHE_PATH) -> dict[str, Any]:
-    p = Path(path)
-    if p.exists():
-        with open(p) as fh:
-            return json.load(fh)
-    return {}
+    """The cached baselines: the shipped ``path``, and the user cache's entries on top."""
+    return load_layered(Path(path), "baselines", "baselines.json")
 
 
-def _save_cache(data: dict[str, Any], path: Path | str = CACHE_PATH) -> None:
-    with open(path, "w") as fh:
-        json.dump(data, fh, indent=1)
+def _save_cache(data: dict[str, Any]) -> None:
+    save_cached("baselines", "baselines.json", data)
 
 
 def best_constant(recompute: bool = False) -> ConstantProtocol:

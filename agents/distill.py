@@ -45,6 +45,7 @@ from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episo
 from agents.controllers.learned import FrameHistory, frame_stack_of
 from agents.train_config import ConfigError, load_config, read_config_mapping, wrapper_spec
 from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int, run_command
+from mdep_env.safe_io import atomic_path, write_text_atomic
 
 __all__ = ["DistillSettings", "TEACHERS", "check_seed_range", "distill", "load_distill_config", "main"]
 
@@ -399,17 +400,15 @@ def distill(
     env.close()
     venv.close()
 
-    tmp = run / "model.tmp.zip"
-    model.save(tmp)
-    tmp.replace(run / "model.zip")
+    with atomic_path(run / "model.zip") as tmp:
+        model.save(tmp)
     stats.save(run / "vecnormalize.npz")
     np.savez_compressed(run / "dataset.npz", inputs=np.concatenate(xs), labels=np.concatenate(ys))
     import yaml
 
     hp = {**copy.deepcopy(hp), "n_timesteps": int(sum(r["decisions"] for r in iters))}  # labelled decisions
     used = {env_id: hp, "agents": dict(agent), "distill": asdict(s)}
-    with open(run / "config.yaml", "w") as fh:
-        yaml.safe_dump(used, fh, sort_keys=False)
+    write_text_atomic(run / "config.yaml", yaml.safe_dump(used, sort_keys=False))
     wall = time.time() - t_wall
     meta = {
         "env_id": env_id,

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from mdep_env.cli_errors import ArgumentParser, UsageError, run_command
+from mdep_env.safe_io import write_text_atomic
 
 __all__ = ["main", "replaces", "score_runs", "select"]
 
@@ -124,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{best['run']} ({best['violations']}, {best['safe_delta_v_mean']:.5f}); not replaced (--force replaces it)"
             )
         dest = ship(best["run"], a.ship)
-        (dest / "selection.json").write_text(
+        write_text_atomic(dest / "selection.json",
             json.dumps(
                 {
                     "task": a.task,

@@ -53,6 +53,7 @@ import yaml
 from agents.algorithms import ALGORITHMS
 from agents.literals import parse_kwargs
 from agents.train_config import AGENT_DEFAULTS, ZOO_KEYS, load_config
+from mdep_env.safe_io import read_json, write_json_atomic, write_text_atomic
 from mdep_env.yaml_input import YAMLInputError, load_yaml_file
 
 __all__ = ["SweepError", "SweepSpec", "aggregate", "load_sweep", "run_sweep", "run_trial", "search_space", "train_run"]
@@ -345,8 +346,7 @@ def run_trial(
     run_dir.mkdir(parents=True, exist_ok=True)
     data = trial_config(spec, params)
     cfg = run_dir / "trial_config.yaml"
-    with open(cfg, "w") as fh:
-        yaml.safe_dump(data, fh, sort_keys=False)
+    write_text_atomic(cfg, yaml.safe_dump(data, sort_keys=False))
     resume = None
     if resume_from is not None:
         # agents.train resumes from model.zip with vecnormalize.npz beside it
@@ -355,12 +355,10 @@ def run_trial(
         shutil.copytree(resume_from, keep)
         resume = keep / "model.zip"
     train_run(cfg, run_dir, _reporter(spec, data, run_dir, report), resume)
-    with open(run_dir / "meta.json") as fh:
-        meta = json.load(fh)
+    meta = read_json(run_dir / "meta.json")
     final = {"timesteps": int(meta["timesteps"]), "final": True, **evaluate_folder(run_dir, spec, data)}
     final.update(wall_time_s=meta["wall_time_s"], steps_per_s=meta["steps_per_s"], run_dir=str(run_dir))
-    with open(run_dir / "sweep_result.json", "w") as fh:
-        json.dump({"params": dict(params), **final}, fh, indent=1)
+    write_json_atomic(run_dir / "sweep_result.json", {"params": dict(params), **final}, indent=1)
     report(final, run_dir)
     return final
 
@@ -461,9 +459,8 @@ def run_sweep(
             trials.append({"params": {k: r.config[k] for k in sorted(r.config)}, "metrics": dict(r.metrics)})
     table = aggregate(trials, n_expected=n_trials(spec))
     outp.mkdir(parents=True, exist_ok=True)
-    with open(outp / "results.json", "w") as fh:
-        json.dump(table, fh, indent=1, default=str)
-    (outp / "results.md").write_text(markdown(table))
+    write_text_atomic(outp / "results.json", json.dumps(table, indent=1, default=str))
+    write_text_atomic(outp / "results.md", markdown(table))
     return table
 
 

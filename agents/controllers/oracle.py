@@ -29,11 +29,13 @@ import gymnasium as gym
 import numpy as np
 
 from agents.baselines import schedule_segment
+from agents.cache import load_layered, load_user, save_cached
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
 
 CACHE_DIR = Path(__file__).resolve().parent.parent / "oracle_cache"
+"""The shipped oracle results (read-only package data); new ones go to the user cache (:mod:`agents.cache`)."""
 EDGES_S = (0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0, 130.0, 200.0, 300.0, 500.0)
 SAFETY = 0.999
 MAX_EVALS = 80
@@ -182,13 +184,9 @@ def solve(
     return out
 
 
-def _path(env_id: str) -> Path:
-    return CACHE_DIR / f"{env_id}.json"
-
-
 def load_cache(env_id: str) -> dict[str, Any]:
-    p = _path(env_id)
-    return json.loads(p.read_text()) if p.exists() else {}
+    """Every known oracle result of a task: the shipped ones, and the user cache's on top."""
+    return load_layered(CACHE_DIR / f"{env_id}.json", "oracle", f"{env_id}.json")
 
 
 def oracle_episode(env_id: str, seed: int, env: gym.Env | None = None, verbose: bool = False) -> dict[str, Any]:
@@ -197,10 +195,9 @@ def oracle_episode(env_id: str, seed: int, env: gym.Env | None = None, verbose: 
     key = str(int(seed))
     if key not in cache:
         cache[key] = solve(env_id, seed, env=env, verbose=verbose)
-        latest = load_cache(env_id)  # another process may have written meanwhile
+        latest = load_user("oracle", f"{env_id}.json")  # another process may have written meanwhile
         latest[key] = cache[key]
-        CACHE_DIR.mkdir(parents=True, exist_ok=True)
-        _path(env_id).write_text(json.dumps(latest, indent=0))
+        save_cached("oracle", f"{env_id}.json", latest, indent=0)
     return cache[key]
 
 
@@ -228,12 +225,13 @@ def main(argv: list[str] | None = None) -> int:
 
     env = gym.make(a.task)
     for s in _seeds(a.seeds):
-        if a.recompute:
-            cache = load_cache(a.task)
-            cache.pop(str(s), None)
-            CACHE_DIR.mkdir(parents=True, exist_ok=True)
-            _path(a.task).write_text(json.dumps(cache, indent=0))
-        oracle_episode(a.task, s, env=env, verbose=True)
+        key = str(s)
+        if a.recompute and key in load_cache(a.task):
+            latest = load_user("oracle", f"{a.task}.json")
+            latest[key] = solve(a.task, s, env=env, verbose=True)  # over the shipped entry, in the user cache
+            save_cached("oracle", f"{a.task}.json", latest, indent=0)
+        else:
+            oracle_episode(a.task, s, env=env, verbose=True)
     return 0
 
 

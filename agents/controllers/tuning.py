@@ -3,27 +3,27 @@
 Objective of every search: the mean over the tuning episodes of the *safe* Delta v/c
 (Delta v/c of an episode whose peak stayed below the limit, 0 otherwise), so a setting that
 overheats any launch pays for it. Tuning seeds are ``0 .. n-1`` (held-out evaluation starts at
-10,000). Results live in ``configs/tasks/<task id>.json`` (``python -m agents.controllers.tuning``
-regenerates them).
+10,000). The shipped results are ``configs/tasks/<task id>.json``; ``python -m agents.controllers.tuning``
+regenerates them into the user cache (:mod:`agents.cache`), which is read on top of the shipped copies.
 """
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable, Iterable
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from agents.cache import load_layered, load_user, save_cached
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from mdep_env.config_dir import config_dir
 
 __all__ = ["TUNED_DIR", "load_tuned", "safe_delta_v", "save_tuned", "tuning_seeds"]
 
 TUNED_DIR = config_dir() / "tasks"
+"""The shipped tuned controllers (read only); a retuning writes to the user cache (:mod:`agents.cache`)."""
 
 
 def tuning_seeds(env_id: str, n: int = 8) -> list[int]:
@@ -62,20 +62,15 @@ def grid_search(
     return {"best": best, "grid": rows, "seeds": seeds, "search_s": time.time() - t0}
 
 
-def _path(env_id: str) -> Path:
-    return TUNED_DIR / f"{env_id}.json"
-
-
 def load_tuned(env_id: str) -> dict[str, Any]:
-    p = _path(env_id)
-    return json.loads(p.read_text()) if p.exists() else {}
+    """The tuned controllers of a task: the shipped ones, and the user cache's on top."""
+    return load_layered(TUNED_DIR / f"{env_id}.json", "tuning", f"{env_id}.json")
 
 
 def save_tuned(env_id: str, key: str, value: dict[str, Any]) -> None:
-    data = load_tuned(env_id)
+    data = load_user("tuning", f"{env_id}.json")
     data[key] = value
-    TUNED_DIR.mkdir(parents=True, exist_ok=True)
-    _path(env_id).write_text(json.dumps(data, indent=1))
+    save_cached("tuning", f"{env_id}.json", data)
 
 
 def main(argv: list[str] | None = None) -> int:
