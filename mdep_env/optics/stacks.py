@@ -44,6 +44,7 @@ from mdep_env.optics.materials import get_material, indices, material_names
 from mdep_env.optics.multilayer import Spectrum, spectrum
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.mirrors import TabulatedMirror
+from mdep_env.safe_io import write_text_atomic
 from mdep_env.scenario import short_repr
 from mdep_env.yaml_input import load_yaml_file
 
@@ -309,7 +310,7 @@ class StackDesign:
         text = yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None, width=100)
         if header:
             text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
-        p.write_text(text)
+        write_text_atomic(p, text)
         return p
 
 
