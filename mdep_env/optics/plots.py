@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from mdep_env.optics.stacks import OMEGA_L_RAD_S, load_design
+from mdep_env.safe_io import atomic_path
 
 __all__ = ["plot_reflectance", "main"]
 
@@ -22,6 +23,8 @@ _DEFAULT_DESIGNS = ("M_S1", "M_S2", "M_S3", "M_DE")
 MAX_POINTS = 1_000_000
 MAX_OMEGA_RATIO = 100.0
 MAX_DESIGNS = 20
+CHUNK_POINTS = 20_000
+"""Frequencies per transfer-matrix batch: the working memory is that of a batch (~20 MB), not of ``points``."""
 
 
 def plot_reflectance(
@@ -67,7 +70,10 @@ def plot_reflectance(
     styles = {"M_DE": dict(color="k", lw=1.8, ls="--")}
     for name in designs:
         design = load_design(name)
-        r = design.spectrum_omega(x * OMEGA_L_RAD_S).R
+        # the spectrum is pointwise in omega: batches give the same R with bounded working memory
+        r = np.concatenate(
+            [design.spectrum_omega(x[i : i + CHUNK_POINTS] * OMEGA_L_RAD_S).R for i in range(0, x.size, CHUNK_POINTS)]
+        )
         ax.plot(x, r, label=design.name, **styles.get(design.name, dict(lw=1.4)))
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(0.0, 1.02)
@@ -79,8 +85,11 @@ def plot_reflectance(
     fig.tight_layout()
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
+    try:
+        with atomic_path(out) as tmp:
+            fig.savefig(tmp, format=out.suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
     return out
 
 
