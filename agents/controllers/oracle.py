@@ -28,7 +28,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.baselines import schedule_segment
 from agents.cache import load_layered, load_user, save_cached
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
 
@@ -73,7 +72,11 @@ class ScheduleOracle(PrivilegedPolicy):
 
     def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
         c = self.h.controls(view.obs, info)
-        i = schedule_segment(self.edges, view.step, self.setup.control_interval_s)  # by step, not by clock
+        # the float clock against the edges, as the cached results were computed (issue 25's audit): the
+        # step lookup (agents.baselines.schedule_segment) moves cached entries, e.g. MDEP-Delayed-v0 seed
+        # 10061 from 0.07012 at 971 K to 0.06920 at 1004 K; switch with a regeneration of the cache
+        t = float(info["t_s"])
+        i = min(max(int(np.searchsorted(self.edges, t, side="right")) - 1, 0), self.caps.size - 1)
         p = min(c["power_fraction"], float(self.caps[i]))
         self.h.commit(p)
         c = {"power_fraction": p, "cutoff_ratio": c["cutoff_ratio"], "focus_ratio": 1.0}
