@@ -59,3 +59,21 @@ def test_a_killed_worker_is_retried_once_then_a_failed_row(cluster, tmp_path):
     assert len(rows) == 5 and "WorkerCrashedError" in rows[3]
     serial = msweep.run_serial([launches[1]])
     assert results[1].physics() == serial[0].physics()  # the retried launch's numbers are the serial run's
+
+
+@pytest.mark.slow
+def test_an_embedded_sweep_starts_its_own_ray_while_another_cluster_runs(cluster, tmp_path):
+    """``mdep sweep`` without --address while a Ray cluster runs on the machine: its own instance, not an attach
+    (``ray.init(num_cpus=...)`` would attach to the running cluster and refuse the CPU count)."""
+    import subprocess
+
+    grid = tmp_path / "grid.yaml"
+    grid.write_text("scenario: seed\nset:\n  launch.t_final_s: 5.0\ngrid:\n  ground_mirror.cutoff_ratio: [0.5, 0.6]\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env.pop("RAY_ADDRESS", None)
+    r = subprocess.run(
+        [sys.executable, "-m", "mdep_env.sweep", str(grid), "--num-cpus", "1", "--no-progress", "--out", "o"],
+        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert len((tmp_path / "o" / "results.csv").read_text().splitlines()) == 3
