@@ -491,8 +491,10 @@ def main(argv: list[str] | None = None) -> int:
     earlier = {}
     if a.update and (out / "results.json").exists():
         earlier = read_json(out / "results.json")
-        if not isinstance(earlier, dict) or not all(isinstance(v, dict) for v in earlier.values()):
-            raise UnsafeInputError(f"{out}/results.json: not a benchmark results file (a mapping of tasks)")
+        if not isinstance(earlier, dict) or not all(
+            isinstance(v, dict) and all(isinstance(row, dict) for row in v.values()) for v in earlier.values()
+        ):
+            raise UnsafeInputError(f"{out}/results.json: not a benchmark results file (tasks of rows, each a mapping)")
         results = {k: v for k, v in earlier.items() if k not in tasks}
     t0 = time.time()
     for t in tasks:

@@ -149,9 +149,11 @@ def test_out_folders_that_cannot_be_written_are_refused_before_any_work(tmp_path
 def test_benchmark_refuses_a_malformed_results_file_with_one_line(tmp_path, capsys):
     out = tmp_path / "bench"
     out.mkdir()
-    (out / "results.json").write_text(json.dumps(["not", "a", "mapping"]))
-    code, _, err = _run("agents.benchmark", ["--tasks", "MDEP-v0", "--episodes", "1", "--out", str(out), "--update"], capsys)
-    assert code == 2 and "results.json" in _one_line(err)
+    argv = ["--tasks", "MDEP-v0", "--episodes", "1", "--out", str(out), "--update", "--keep"]
+    for bad in (["not", "a", "mapping"], {"MDEP-v0": {"_meta": {"seeds": [10000, 10000]}, "best_constant": 5}}):
+        (out / "results.json").write_text(json.dumps(bad))
+        code, _, err = _run("agents.benchmark", argv, capsys)
+        assert code == 2 and "results.json" in _one_line(err), err
 
 
 def test_an_internal_failure_is_one_line_and_a_log_with_the_traceback(tmp_path, capsys, monkeypatch):
