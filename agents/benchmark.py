@@ -48,7 +48,7 @@ SHIPPED = {"MDEP-Delayed-v0": POLICY_DIR / "delayed", "MDEP-Identify-v0": POLICY
 
 def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
     """The classical controllers of a task, tuned on the tuning seeds (factories)."""
-    from agents.controllers import constant, mpc, thermostat
+    from agents.controllers import constant, mpc, robust_mpc, thermostat
     from agents.controllers.oracle import ScheduleOracle
 
     out: dict[str, Callable[[], GroundPolicy]] = {
@@ -60,7 +60,8 @@ def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
         from agents.controllers.open_loop import NominalOpenLoop
 
         out["open_loop"] = NominalOpenLoop
-    out["mpc"] = lambda: mpc.tuned(env_id)
+    out["robust_mpc"] = lambda: robust_mpc.tuned(env_id)  # the model-based row: identifies the sail
+    out["nominal_mpc"] = lambda: mpc.tuned(env_id)  # the MPC on the nominal launch (the row `mpc` before issue 22)
 
     def privileged_thermostat() -> GroundPolicy:
         p = ScheduleOracle([1.0] * 10, target=0.97)

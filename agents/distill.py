@@ -56,7 +56,7 @@ RESERVED_SEEDS: tuple[tuple[str, int, int | None], ...] = (
 )
 """Seed ranges (inclusive; None: no upper end) that training episodes must never use."""
 
-TEACHERS = ("mpc", "exact_model_mpc", "blind_safe_exact_mpc", "thermostat", "predictive_thermostat")
+TEACHERS = ("mpc", "robust_mpc", "exact_model_mpc", "blind_safe_exact_mpc", "thermostat", "predictive_thermostat")
 VAR_FLOOR = 1e-4  # observation variance floor: an entry constant in the data (std 0) must not blow up at run time
 
 
@@ -163,10 +163,17 @@ def load_distill_config(path: str | Path | dict[str, Any]) -> tuple[str, dict[st
 
 def make_teacher(env_id: str, s: DistillSettings) -> GroundPolicy:
     """The teacher: a tuned baseline of the task with ``teacher_kwargs`` on top."""
-    from agents.controllers import mpc, thermostat
+    from agents.controllers import mpc, robust_mpc, thermostat
     from agents.controllers.tuning import load_tuned
 
     kw = dict(s.teacher_kwargs)
+    if s.teacher == "robust_mpc":
+        tuned = load_tuned(env_id).get("robust_mpc") or robust_mpc.tune(env_id)
+        best = {k: v for k, v in tuned["best"].items() if k != "safe_delta_v_mean"}
+        try:
+            return robust_mpc.RobustMPC(**{**best, **kw})
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"distill.teacher_kwargs {kw}: {exc}") from None
     if s.teacher in ("mpc", "exact_model_mpc", "blind_safe_exact_mpc"):
         tuned = load_tuned(env_id).get("mpc") or mpc.tune(env_id)
         best = {k: v for k, v in tuned["best"].items() if k != "safe_delta_v_mean"}

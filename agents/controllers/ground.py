@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.common import EpisodeRecord, finish_record
+from mdep_env.envs.tasks import TASKS
 
 __all__ = ["GroundPolicy", "GroundSetup", "GroundView", "run_ground_episode", "setup_of"]
 
@@ -60,6 +61,8 @@ class GroundSetup:
         Physical controls (dict) -> normalised action (the env's own mapping, no state).
     to_controls : callable
         Normalised action -> physical controls.
+    prior : tuple of mdep_env.envs.tasks.Unknown
+        The task's declared prior over the episode's unknowns (empty off the task list or when nothing is drawn).
     """
 
     env_id: str
@@ -75,6 +78,7 @@ class GroundSetup:
     action_names: tuple[str, ...]
     to_action: Callable[[dict[str, float]], np.ndarray]
     to_controls: Callable[[np.ndarray], dict[str, float]]
+    prior: tuple = ()
 
 
 @dataclass
@@ -123,6 +127,7 @@ def setup_of(env: gym.Env, env_id: str = "") -> GroundSetup:
     """The ground setup of an env: its nominal scenario, constants and action mapping (no state)."""
     e = env.unwrapped
     s = e.scenario
+    env_id = env_id or (env.spec.id if env.spec is not None else "")
     th = s.extra.get("thermal") or {}
     lim = float(th["limit_K"]) if "thermal" in s.extra and th.get("limit_K") is not None else None
     if "thermal" in s.extra and lim is None:
@@ -130,7 +135,7 @@ def setup_of(env: gym.Env, env_id: str = "") -> GroundSetup:
     gm = s.ground_mirror
     b = 0.0 if gm.mirror == "none" else gm.fill_factor * (gm.reflectance if gm.mirror == "constant" else 1.0)
     return GroundSetup(
-        env_id=env_id or (env.spec.id if env.spec is not None else ""),
+        env_id=env_id,
         scenario=s,
         telemetry_delay=bool(e.options["telemetry_delay"]),
         t_final_s=float(s.launch.t_final_s),
@@ -143,6 +148,7 @@ def setup_of(env: gym.Env, env_id: str = "") -> GroundSetup:
         action_names=tuple(e.action_names),
         to_action=e.controls_to_action,
         to_controls=e.action_to_controls,
+        prior=TASKS[env_id].prior if env_id in TASKS else (),
     )
 
 
