@@ -101,10 +101,21 @@ DELEGATES = {
 }
 
 
+def package_version() -> str:
+    """The installed distribution's version (pyproject.toml's, through the package metadata)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("mdep-env")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown (not installed: pip install -e .)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     from mdep_env.cli_errors import ArgumentParser, bounded_float
 
     p = ArgumentParser(prog="mdep", description="mdep-env: relativistic lightsails with photon recycling")
+    p.add_argument("--version", action="version", version=f"mdep-env {package_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run one launch and print its figures of merit")
     s.add_argument("scenario", nargs="?", default="seed", help="a name under configs/scenarios or a YAML path")

@@ -779,10 +779,12 @@ class MDEPEnv(gym.Env):
         if self._renderer is None:
             from mdep_env.envs.render import Renderer
 
-            self._renderer = Renderer(self.scenario.name)
+            # the id a user made (a Delayed env runs the mdep_default scenario with overrides)
+            label = self.spec.id if self.spec is not None else f"scenario {self.scenario.name}"
+            self._renderer = Renderer(label)
         spec = self._sim.spectrum()
         row = self._hist[self._k]
-        status = f"{self.scenario.name}   t = {row[_H_T]:.1f} s   beta = {row[_H_B]:.4f}"
+        status = f"t = {row[_H_T]:.1f} s   beta = {row[_H_B]:.4f}"
         if self._th is not None:
             status += f"   T = {row[_H_TK]:.0f} K"
         c = self._controls
@@ -795,6 +797,8 @@ class MDEPEnv(gym.Env):
             t_limit_K=self._t_lim,
             t_failure_K=self._t_fail,
             status=status,
+            controls=c,
+            p_max_W=self._p_max,
         )
 
     def close(self) -> None:
