@@ -36,6 +36,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.benchmark_figures import draw_all
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.stats import iqm_interval, mean_interval, paired_difference
 
@@ -506,6 +507,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "results.json").write_text(json.dumps(results, indent=1))
     (out / "results.md").write_text(markdown(results))
     _figure(results, out)
+    draw_all(results, out)  # rliable's figures (agents.benchmark_figures)
     print(markdown(results))
     print(f"wrote {out}/results.json, results.md, safe_scores.png ({time.time() - t0:.0f} s)")
     return 0

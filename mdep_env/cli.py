@@ -98,6 +98,7 @@ DELEGATES = {
     "robustness": ("mdep_env.studies.robustness", "Delta v when every reflectance changes by 5 %%"),
     "designs": ("mdep_env.studies.designs", "Delta v of the seed protocol with the sail designs"),
     "sweep": ("mdep_env.sweep", "a grid of scenario overrides run as Ray tasks -> one table"),
+    "animate": ("mdep_env.animation", "an animated GIF of one episode under constant commands"),
 }
 
 
