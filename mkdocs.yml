@@ -54,6 +54,7 @@ nav:
       - verification.md
   - Control:
       - benchmark.md
+      - benchmark_figures.md
       - agents.md
       - main_job.md
       - training.md

@@ -232,7 +232,12 @@ def main(argv: list[str] | None = None) -> int:
     from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int
 
     ap = ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--policies", nargs="+", default=list(DEFAULT_POLICIES))
+    ap.add_argument(
+        "--policies", nargs="+", default=list(DEFAULT_POLICIES), metavar="POLICY",
+        help="baselines (seed, best_constant, feedback, open_loop, hand), the shipped ppo or ppo_structured, or a "
+        "training run: ppo:RUN, sac:RUN, recurrent_ppo:RUN (a run folder, e.g. ppo:runs/NAME; "
+        "ppo:runs/NAME/best_model.zip for another model file of it) (default: %(default)s)",
+    )
     ap.add_argument("--episodes", type=bounded_int(1, 10**6), default=100)
     ap.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
     ap.add_argument("--out", default="out/agents")

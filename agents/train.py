@@ -389,6 +389,10 @@ def train(
             agent["checkpoint_freq"],
             60.0 * agent["checkpoint_minutes"] if agent["checkpoint_minutes"] else None,
         )
+        if int(agent["eval_freq"]) > total - done:
+            print(f"agents.train: warning: agents.eval_freq = {int(agent['eval_freq'])} env steps exceeds this run's "
+                  f"training budget of {total - done} steps: no evaluation will run (no evaluations.npz, no "
+                  f"best_model.zip); allowed eval_freq <= {total - done} for one", file=sys.stderr, flush=True)
         ev_cb = EvalCallback(
             eval_env,
             n_eval_episodes=int(agent["n_eval_episodes"]),

@@ -228,7 +228,10 @@ Truncated at t_F; terminated when the step's peak temperature passes {limit}.
 gym.make("{f['id']}")  # registered with {kw}
 ```
 
-Every keyword of [`MDEPEnv`](../api.md#mdep_env.envs.mdep.MDEPEnv) can be passed to override these.
+Every keyword of [`MDEPEnv`](../api.md#mdep_env.envs.mdep.MDEPEnv) can be passed to override these. A keyword
+given to `gym.make` replaces the registered one, it is not merged into it: to change one scenario field of a
+task whose registration has `overrides`, pass the task's overrides with yours, e.g.
+`gym.make(ID, overrides={{**gym.spec(ID).kwargs.get("overrides", {{}}), "launch.t_final_s": 50.0}})`.
 
 ## Benchmark
 

@@ -1056,7 +1056,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     total = sum(FIGURES[n][2] for n in which)
     t0 = time.perf_counter()
     written, summaries = [], {}
-    with tqdm(total=total, desc="mdep figures", unit="run", file=sys.stderr, dynamic_ncols=True) as bar:
+    # a bar on a terminal; in a log (stderr not a terminal) one plain line per figure instead of carriage returns
+    terminal = sys.stderr.isatty()
+    with tqdm(total=total, desc="mdep figures", unit="run", file=sys.stderr, dynamic_ncols=True,
+              disable=not terminal) as bar:
         for n in which:
             bar.set_postfix_str(f"figure {n}")
             start = bar.n
@@ -1066,6 +1069,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 bar.update(FIGURES[n][2] - done)
             written.append(path)
             summaries[f"figure {n}"] = summary
+            if not terminal:
+                print(f"mdep figures: figure {n} drawn ({len(written)}/{len(which)}, "
+                      f"{time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
     for path in written:
         print(f"wrote {path}")
     if not a.quiet:
