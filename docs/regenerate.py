@@ -66,6 +66,7 @@ def env_facts(env_id: str) -> dict:
     from gymnasium.envs.registration import registry
 
     import mdep_env  # noqa: F401
+    from mdep_env.envs.tasks import TASKS
     from mdep_env.physics.constants import C_M_S
 
     env = gym.make(env_id)
@@ -91,6 +92,7 @@ def env_facts(env_id: str) -> dict:
         "limit_K": info.get("T_limit_K"),
         "failure_K": info.get("T_failure_K"),
         "scenario": s.name,
+        "ground_view": TASKS[env_id].ground_view if env_id in TASKS else None,
     }
     env.close()
     return facts
@@ -176,6 +178,12 @@ def env_page(f: dict, results: dict) -> str:
     obs_names = ", ".join(f"`{n}`" for n in f["obs_names"])
     kw = _json.dumps(f["kwargs"])
     rand = _json.dumps(f["randomization"]) if f["randomization"] else "nothing (every seed gives the same episode)"
+    ground = (
+        "\n\nA non-privileged controller of this task sees only its ground view: "
+        + ", ".join(f"`{q}`" for q in f["ground_view"])
+        + " ([`mdep_env.envs.tasks`](../api.md#mdep_env.envs.tasks)); one that reads `info` is privileged."
+        if f["ground_view"] else ""
+    )
     anim = ROOT / "docs" / "animations" / f"{f['id']}.gif"
     pic = f"![one episode](../animations/{f['id']}.gif)\n\n" if anim.exists() else ""
     return f"""# {f['id']}
@@ -235,7 +243,7 @@ task whose registration has `overrides`, pass the task's overrides with yours, e
 
 ## Benchmark
 
-{bench}
+{bench}{ground}
 
 ## Version History
 
