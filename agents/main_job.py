@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     missing = [f for f in FIGURES if not (out / "figures" / f).exists()]
     for c, v, ok in rows:
         got = "missing" if v is None else f"{v:.10g}"
-        print(f"  {'PASS' if ok else 'FAIL'}  {c.name}: {got} (expected {c.expected:g} +- {c.tolerance:g}; {c.why})")
+        print(f"  {'PASS' if ok else 'FAIL'}  {c.name}: {got} (expected {c.expected:.10g} +- {c.tolerance:g}; {c.why})")
     print(f"  {'PASS' if not missing else 'FAIL'}  the seed paper's six figures in {out}/figures"
           + (f" (missing: {', '.join(missing)})" if missing else ""))
     passed = all(ok for _, _, ok in rows) and not missing
