@@ -29,6 +29,7 @@ from mdep_env.envs.config import (
     load_env_scenario,
 )
 from mdep_env.envs.observation import N_HEAD, assemble, bin_power, normalisers
+from mdep_env.envs.registration import ENV_IDS
 from mdep_env.physics.budget import max_reflectance
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.physics.constants import C_M_S
@@ -104,6 +105,26 @@ def _scale_reflectance(m: Mirror, f: float) -> Mirror:
         r, a = k.table[0], k.table[1]
         return TabulatedMirror(grid, np.minimum(r * f, 1.0 - a), a, name=m.name, points=n)
     raise ScenarioError(f"randomization.reflectance cannot scale a mirror of type {type(m).__name__}")
+
+
+def _registered_id(made_with: Mapping[str, Any]) -> str | None:
+    """The registered id whose keyword arguments all equal these (the one with the most, so MDEP-Delayed-v0
+    wins over MDEP-v0, whose only keyword is its scenario), or None. Read from the arguments, not from
+    ``self.spec``: a sub-env of a vector env has no spec, and a task whose registered ``overrides`` a user
+    replaced is no longer that task."""
+    matches = [(len(kw), env_id) for env_id, kw in ENV_IDS.items()
+               if all(k in made_with and made_with[k] == v for k, v in kw.items())]
+    return max(matches)[1] if matches else None
+
+
+def _title(made_with: Mapping[str, Any]) -> str:
+    """``MDEP-Delayed-v0``, or ``MDEP-v0 with overrides, control_interval_s`` for the arguments it does not fix."""
+    env_id = _registered_id(made_with)
+    if env_id is None:
+        scenario = made_with["scenario"]
+        return f"scenario {scenario if isinstance(scenario, str) else '(given)'}"
+    extra = [k for k, v in made_with.items() if v is not None and k not in ENV_IDS[env_id]]
+    return f"{env_id} with {', '.join(extra)}" if extra else env_id
 
 
 # ---------------------------------------------------------------- the environment
@@ -260,6 +281,8 @@ class MDEPEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r} is not supported; allowed None, 'rgb_array'")
         self.render_mode = render_mode
+        # the rendered frame's title: the registered id these arguments build (the same in every vector env)
+        self._title = _title({"scenario": scenario, "overrides": overrides, "randomization": randomization, **options})
         s = load_env_scenario(scenario, overrides)
         opt = _env_options(s, options)
         # fixed controls become the scenario's launch values
@@ -779,9 +802,7 @@ class MDEPEnv(gym.Env):
         if self._renderer is None:
             from mdep_env.envs.render import Renderer
 
-            # the id a user made (a Delayed env runs the mdep_default scenario with overrides)
-            label = self.spec.id if self.spec is not None else f"scenario {self.scenario.name}"
-            self._renderer = Renderer(label)
+            self._renderer = Renderer(self._title)
         spec = self._sim.spectrum()
         row = self._hist[self._k]
         status = f"t = {row[_H_T]:.1f} s   beta = {row[_H_B]:.4f}"

@@ -49,8 +49,7 @@ def test_mdep_version_prints_the_package_version():
 
 
 def test_frame_title_names_the_env_id_and_the_limits_are_labelled():
-    env = gym.make("MDEP-Delayed-v0", render_mode="rgb_array", overrides={"launch.t_final_s": 20.0},
-                   control_interval_s=5.0)
+    env = gym.make("MDEP-Delayed-v0", render_mode="rgb_array")
     env.reset(seed=0)
     env.step(np.zeros(env.action_space.shape, dtype=np.float32))
     frame = env.render()
@@ -58,6 +57,9 @@ def test_frame_title_names_the_env_id_and_the_limits_are_labelled():
     assert frame.ndim == 3
     assert r.fig.get_suptitle().startswith("MDEP-Delayed-v0")
     assert "mdep_default" not in r.fig.get_suptitle()
+    # a task whose registered overrides were replaced is no longer that task, and says so
+    other = gym.make("MDEP-Delayed-v0", overrides={"launch.t_final_s": 20.0}).unwrapped
+    assert other._title == "MDEP-v0 with overrides, randomization, telemetry_delay"
     labels = r.ax_temp.get_legend_handles_labels()[1]
     assert "limit 1000 K" in labels and any(lab.startswith("failure") for lab in labels)
     ctl = r.ax_ctl.get_legend_handles_labels()[1]
