@@ -35,6 +35,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.benchmark_figures import draw_all
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.stats import iqm_interval, mean_interval, paired_difference
 from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, write_text_atomic
@@ -511,6 +512,7 @@ def main(argv: list[str] | None = None) -> int:
     write_text_atomic(out / "results.json", json.dumps(results, indent=1))
     write_text_atomic(out / "results.md", markdown(results))
     _figure(results, out)
+    draw_all(results, out)  # rliable's figures (agents.benchmark_figures)
     print(markdown(results))
     print(f"wrote {out}/results.json, results.md, safe_scores.png ({time.time() - t0:.0f} s)")
     return 0
