@@ -8,8 +8,11 @@ SubprocVecEnv workers). Importing this module registers as well, so
 
 The entry points are strings: registering imports only Gymnasium and the task
 table (:mod:`mdep_env.envs.tasks`, plain data), not the simulator. Each id also
-names :class:`~mdep_env.envs.vector.MDEPVectorEnv` as its ``vector_entry_point``, so
-``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds it (``vectorization_mode="sync"`` or ``"async"`` gives Gymnasium's own).
+has :func:`~mdep_env.envs.batched.make_vector_env` as its ``vector_entry_point``, so
+``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds the batched
+:class:`~mdep_env.envs.batched.MDEPBatchedVectorEnv` (N episodes in one compiled call; with
+``num_workers=...`` the multi-process :class:`~mdep_env.envs.vector.MDEPVectorEnv`);
+``vectorization_mode="sync"`` or ``"async"`` gives Gymnasium's own.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from __future__ import annotations
 from mdep_env.envs.tasks import TASKS
 
 ENTRY_POINT = "mdep_env.envs.mdep:MDEPEnv"
-VECTOR_ENTRY_POINT = "mdep_env.envs.vector:MDEPVectorEnv"
+VECTOR_ENTRY_POINT = "mdep_env.envs.batched:make_vector_env"
 
 ENV_IDS: dict[str, dict[str, object]] = {
     "MDEP-v0": {"scenario": "mdep_default"},

@@ -446,9 +446,48 @@ class Simulator:
             self._ctrl[:, self._nctrl - 1] = row
             return
         if self._nctrl == self._ctrl.shape[1]:
-            self._ctrl = np.concatenate([self._ctrl, np.zeros_like(self._ctrl)], axis=1)
+            self.grow_controls()
         self._ctrl[:, self._nctrl] = row
         self._nctrl += 1
+
+    def grow_controls(self) -> None:
+        """Double the room for control segments (the kernel reads only the first ``control_count``)."""
+        self._ctrl = np.concatenate([self._ctrl, np.zeros_like(self._ctrl)], axis=1)
+
+    @property
+    def cut_design_ratio(self) -> float:
+        """The ground mirror's design cut-off ratio: the control table holds commanded / design."""
+        return self._cut_design
+
+    @property
+    def control_count(self) -> int:
+        """Control segments in force since reset (columns of the control table)."""
+        return self._nctrl
+
+    @control_count.setter
+    def control_count(self, n: int) -> None:
+        # a batched env appends segments to the table in its compiled step and reports their number here
+        if not 1 <= n <= self._ctrl.shape[1]:
+            raise ValueError(f"control_count = {n!r} is out of range; allowed [1, {self._ctrl.shape[1]}]")
+        self._nctrl = int(n)
+
+    def kernel_buffers(self) -> dict[str, np.ndarray | int]:
+        """What the kernel's ``advance`` works on, by its parameter names (the arrays are this simulator's own).
+
+        For a caller that runs the kernel itself (the batched env): valid until the next :meth:`reset` or
+        :meth:`handle_status` (either may replace an array); ``sk``, ``gk`` (mirror kinds) and
+        ``rec_level`` are ints. The control count is :attr:`control_count`.
+        """
+        return {
+            "par": self._par, "y": self._y, "st": self._st, "k1": self._k1, "ctrl": self._ctrl,
+            "sk": int(self._sk[0]), "sp": self._sk[1], "stab": self._sk[2],
+            "gk": int(self._gk[0]), "gp": self._gk[1], "gtab": self._gk[2], "th_p": self._th_p, "th_c": self._th_c,
+            "pc_g": self._pc_g, "pc_t": self._pc_t, "pc_n": self._pc_n, "pc_X": self._pc_X, "pc_Y": self._pc_Y,
+            "pc_W": self._pc_W, "pc_lo": self._pc_lo, "pc_hi": self._pc_hi, "pc_tl": self._pc_tl,
+            "pc_cum": self._pc_cum, "pc_E": self._pc_E, "fr_g": self._fr_g, "fr_j": self._fr_j,
+            "smp": self._smp, "aux": self._aux, "rec": self._rec, "rec_c": self._rec_c,
+            "rec_level": RECORD_LEVELS[self.record],
+        }
 
     def set_schedule(self, schedule: Iterable[tuple[float, Mapping[str, float]]]) -> None:
         """Add controls ``[(ground_time_s, {"power_fraction": ..., ...}), ...]`` in time order."""
@@ -493,32 +532,40 @@ class Simulator:
                         elapsed_s=time.perf_counter() - t0)
 
     def _advance_loop(self, t_s: float, level: int) -> None:
-        while True:
-            status = self._kernel_advance(t_s, level)
-            if status == K.ST_DONE:
-                break
-            if status == K.ST_GROW_PIECES:
-                self._compact_or_grow_pieces()
-            elif status == K.ST_GROW_COMPS:
-                self._grow_components()
-            elif status == K.ST_GROW_FRONTS:
-                self._fr_g = np.concatenate([self._fr_g, np.zeros_like(self._fr_g)])
-                self._fr_j = np.concatenate([self._fr_j, np.zeros_like(self._fr_j)])
-            elif status == K.ST_GROW_REC:
-                self._rec = np.concatenate([self._rec, np.zeros_like(self._rec)])
-                if level > 1:
-                    self._rec_c = np.concatenate([self._rec_c, np.zeros_like(self._rec_c)])
-            elif status == K.ST_STUCK:
-                raise FloatingPointError(
-                    f"integration stalled at ground time {self._st[K.S_V]:.9g} s: more than "
-                    f"{K.ZERO_STEPS_MAX} zero-length steps there (an event the node never clears; please report "
-                    f"the scenario)"
-                )
-            else:
-                raise FloatingPointError(
-                    f"integration failed at ground time {self._st[K.S_V]:.9g} s "
-                    f"(beta = {self._y[K.IB]:.6g}); the step size underflowed"
-                )
+        while self.handle_status(self._kernel_advance(t_s, level)):
+            pass
+
+    def handle_status(self, status: int) -> bool:
+        """Act on a status of the kernel's ``advance``: False when done; True after enlarging the full array
+        (call the kernel again: the state is consistent at a node); raise FloatingPointError on a failure.
+
+        The one place the buffers grow, for this facade and for a batched env that calls the kernel itself.
+        """
+        if status == K.ST_DONE:
+            return False
+        if status == K.ST_GROW_PIECES:
+            self._compact_or_grow_pieces()
+        elif status == K.ST_GROW_COMPS:
+            self._grow_components()
+        elif status == K.ST_GROW_FRONTS:
+            self._fr_g = np.concatenate([self._fr_g, np.zeros_like(self._fr_g)])
+            self._fr_j = np.concatenate([self._fr_j, np.zeros_like(self._fr_j)])
+        elif status == K.ST_GROW_REC:
+            self._rec = np.concatenate([self._rec, np.zeros_like(self._rec)])
+            if RECORD_LEVELS[self.record] > 1:
+                self._rec_c = np.concatenate([self._rec_c, np.zeros_like(self._rec_c)])
+        elif status == K.ST_STUCK:
+            raise FloatingPointError(
+                f"integration stalled at ground time {self._st[K.S_V]:.9g} s: more than "
+                f"{K.ZERO_STEPS_MAX} zero-length steps there (an event the node never clears; please report "
+                f"the scenario)"
+            )
+        else:
+            raise FloatingPointError(
+                f"integration failed at ground time {self._st[K.S_V]:.9g} s "
+                f"(beta = {self._y[K.IB]:.6g}); the step size underflowed"
+            )
+        return True
 
     def _kernel_advance(self, t_s: float, level: int) -> int:
         return K.advance(

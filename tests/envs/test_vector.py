@@ -21,6 +21,7 @@ import pytest
 from env_helpers import SHORT, make_short
 from gymnasium.vector import AutoresetMode
 
+from mdep_env.envs.batched import MDEPBatchedVectorEnv
 from mdep_env.envs.mdep import observation_names
 from mdep_env.envs.vector import MDEPVectorEnv
 from mdep_env.scenario import ScenarioError
@@ -49,7 +50,7 @@ def test_pickle_mid_episode_continues_identically():
     pickle.loads(pickle.dumps(env2.unwrapped))  # the figure is not pickled
 
 
-@pytest.mark.parametrize("mode", ["sync", "async"])
+@pytest.mark.parametrize("mode", ["sync", "async", "vector_entry_point"])
 def test_gymnasium_make_vec(mode):
     venv = gym.make_vec("MDEP-v0", num_envs=2, vectorization_mode=mode, **SHORT)
     obs, info = venv.reset(seed=[1, 2])
@@ -126,7 +127,7 @@ def test_record_video(tmp_path):
     assert list(tmp_path.glob("*.mp4"))
 
 
-# ---------------------------------------------------------------- MDEPVectorEnv (the ids' vector_entry_point)
+# ---------------------------------------------------------------- MDEPVectorEnv (make_vec with num_workers)
 #
 # Every comparison is against gymnasium.vector.SyncVectorEnv over the same seeds and actions:
 # observations, rewards and flags bit for bit, and the info dict of arrays with its `_key` masks
@@ -391,10 +392,12 @@ def test_reset_seed_reproduces_the_first_episode_after_many_steps(mdep_vec):
     _same_traj(episode(), first)
 
 
-def test_make_vec_builds_mdep_vector_env_and_passes_env_kwargs():
-    vec = gym.make_vec("MDEP-v0", num_envs=2, control_interval_s=10.0, spectrum_bins=4, telemetry_delay=True)
+@pytest.mark.parametrize("process", [False, True])
+def test_make_vec_builds_the_batched_or_the_process_vector_env_and_passes_env_kwargs(process):
+    extra = {"num_workers": 2} if process else {}
+    vec = gym.make_vec("MDEP-v0", num_envs=2, control_interval_s=10.0, spectrum_bins=4, telemetry_delay=True, **extra)
     try:
-        assert isinstance(vec.unwrapped, MDEPVectorEnv) and vec.num_envs == 2
+        assert isinstance(vec.unwrapped, MDEPVectorEnv if process else MDEPBatchedVectorEnv) and vec.num_envs == 2
         assert isinstance(vec.metadata["autoreset_mode"], AutoresetMode)
         assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
         assert vec.get_attr("n_steps") == (50, 50)
