@@ -118,11 +118,12 @@ def make_env(
     if wrapper_overrides is not None:
         spec = [(n, {**kw, **wrapper_overrides}) for n, kw in spec]
     kwargs = env_kwargs(hp)
-    if vec_env == "mdep":
-        from agents.vec_env import MDEPSB3VecEnv
+    if vec_env in ("mdep", "batched"):
+        from agents.vec_env import MDEPBatchedVecEnv, MDEPSB3VecEnv
 
         wrap = make_wrapper(spec)
-        venv = MDEPSB3VecEnv(env_id, n_envs, env_kwargs=kwargs, wrappers=[wrap] if wrap else [])
+        cls = MDEPBatchedVecEnv if vec_env == "batched" else MDEPSB3VecEnv
+        venv = cls(env_id, n_envs, env_kwargs=kwargs, wrappers=[wrap] if wrap else [])
         venv.seed(seed)
     elif vec_env in ("dummy", "subproc"):
         venv = make_vec_env(
@@ -134,7 +135,7 @@ def make_env(
             vec_env_cls=SubprocVecEnv if vec_env == "subproc" else DummyVecEnv,
         )
     else:
-        raise ConfigError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'dummy', 'subproc', 'mdep'")
+        raise ConfigError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'batched', 'dummy', 'subproc', 'mdep'")
     if monitor_file is None:
         import warnings
 
@@ -568,9 +569,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--ship", default=None, help="after training, copy model + statistics + config to this folder")
     ap.add_argument(
         "--vec-env",
-        choices=("dummy", "subproc", "mdep"),
+        choices=("batched", "dummy", "subproc", "mdep"),
         default=None,
-        help="override agents.vec_env: one process, SB3 SubprocVecEnv, or the parallel MDEPVectorEnv",
+        help="override agents.vec_env: the batched env, one process env by env, SB3 SubprocVecEnv, or MDEPVectorEnv",
     )
     return ap
 

@@ -52,7 +52,9 @@ WRAPPER_MODULES = ("agents.", "mdep_env.", "gymnasium.wrappers.", "stable_baseli
 AGENT_DEFAULTS: dict[str, Any] = {
     "algo": None,  # "ppo", "sac" or "recurrent_ppo"; None: the config's folder name if it is one, else "ppo"
     "seed": 0,
-    "vec_env": "dummy",  # "dummy" (one process), "subproc" (n_envs worker processes) or "mdep" (MDEPVectorEnv)
+    # "batched" (one process, one compiled call steps every sub-env: wrappers must pass the action through),
+    # "dummy" (one process, env by env), "subproc" (n_envs worker processes) or "mdep" (MDEPVectorEnv)
+    "vec_env": "batched",
     "eval_env": None,  # None: the training env id
     "eval_freq": 20000,  # env steps (divided by n_envs for the callback)
     "n_eval_episodes": 10,
@@ -60,7 +62,7 @@ AGENT_DEFAULTS: dict[str, Any] = {
     "checkpoint_minutes": 10.0,  # wall time between checkpoints (None: by steps only)
     "device": "cpu",
 }
-VEC_ENVS = ("dummy", "subproc", "mdep")
+VEC_ENVS = ("batched", "dummy", "subproc", "mdep")
 DEVICES = ("cpu", "cuda", "auto")
 
 

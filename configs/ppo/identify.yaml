@@ -32,7 +32,7 @@ MDEP-Identify-v0:
         violation_penalty: 0.5
 agents:
   seed: 0
-  vec_env: dummy
+  vec_env: batched
   eval_env: MDEP-Identify-v0
   eval_freq: 40000
   n_eval_episodes: 5

@@ -34,7 +34,7 @@ MDEP-Delayed-v0:
 agents:
   algo: recurrent_ppo
   seed: 0
-  vec_env: dummy
+  vec_env: batched
   eval_env: MDEP-Delayed-v0
   eval_freq: 40000
   n_eval_episodes: 5

@@ -34,7 +34,7 @@ MDEP-Identify-v0:
 agents:
   algo: recurrent_ppo
   seed: 0
-  vec_env: dummy
+  vec_env: batched
   eval_env: MDEP-Identify-v0
   eval_freq: 40000
   n_eval_episodes: 5

@@ -40,7 +40,7 @@ MDEP-Identify-v0:
 agents:
   algo: sac
   seed: 0
-  vec_env: dummy
+  vec_env: batched
   eval_env: MDEP-Identify-v0
   eval_freq: 20000
   n_eval_episodes: 5

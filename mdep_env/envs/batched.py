@@ -82,6 +82,7 @@ class BatchedEpisodes:
         self._status = np.zeros(n, np.int64)
         self._actions = np.zeros((n, self._na))
         self._live = np.zeros(n, bool)  # reset and not over
+        self._loaded = np.zeros(n, bool)  # reset at least once (ep / ei hold its state)
 
     # ---------------------------------------------------------------- slots
     def reset_slot(self, i: int, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -89,6 +90,7 @@ class BatchedEpisodes:
         obs, info = self.envs[i].reset(seed=seed, options=options)
         self._load(i)
         self._live[i] = True
+        self._loaded[i] = True
         return obs, info
 
     def _load(self, i: int) -> None:
@@ -129,6 +131,8 @@ class BatchedEpisodes:
     def sync(self, i: int) -> MDEPEnv:
         """Write slot ``i``'s step state back into its MDEPEnv (which can then step on its own); returns it."""
         env = self.envs[i]
+        if not self._loaded[i]:
+            return env
         ep, ei = self._ep[i], self._ei[i]
         env._k = int(ei[BK.I_K])
         env._heard = int(ei[BK.I_HEARD])
@@ -290,6 +294,17 @@ class SlotEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         return self.batch.reset_slot(self.i, seed=seed, options=options)
 
+    # attributes are the slot's MDEPEnv's (synced: the caller syncs the slot first)
+    def get_wrapper_attr(self, name: str) -> Any:
+        return getattr(self.unwrapped, name)
+
+    def has_wrapper_attr(self, name: str) -> bool:
+        return hasattr(self.unwrapped, name)
+
+    def set_wrapper_attr(self, name: str, value: Any, *, force: bool = True) -> bool:
+        setattr(self.unwrapped, name, value)
+        return True
+
     def offer(self, action: np.ndarray, result: tuple) -> None:
         """The batch's result of this slot for ``action``, returned by the next :meth:`step`."""
         self._action, self._result = action, result
@@ -317,6 +332,11 @@ def wrap_slots(batch: BatchedEpisodes, wrappers: Sequence[Callable[[gym.Env], gy
         env: gym.Env = SlotEnv(batch, i)
         for w in wrappers:
             env = w(env)
+        if env.action_space != batch.action_space:
+            raise ValueError(
+                f"the wrappers of sub-env {i} change the action space ({batch.action_space} -> {env.action_space}); "
+                "the batched env takes only wrappers that pass the action through (use a per-env vector env)"
+            )
         out.append(env)
     return out
 
