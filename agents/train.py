@@ -118,6 +118,10 @@ def make_env(
     if wrapper_overrides is not None:
         spec = [(n, {**kw, **wrapper_overrides}) for n, kw in spec]
     kwargs = env_kwargs(hp)
+    if vec_env == "auto":
+        from agents.vec_env import batchable
+
+        vec_env = "batched" if batchable(env_id, kwargs, make_wrapper(spec)) else "dummy"
     if vec_env in ("mdep", "batched"):
         from agents.vec_env import MDEPBatchedVecEnv, MDEPSB3VecEnv
 
@@ -135,7 +139,7 @@ def make_env(
             vec_env_cls=SubprocVecEnv if vec_env == "subproc" else DummyVecEnv,
         )
     else:
-        raise ConfigError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'batched', 'dummy', 'subproc', 'mdep'")
+        raise ConfigError(f"agents.vec_env = {vec_env!r} is invalid; allowed 'auto', 'batched', 'dummy', 'subproc', 'mdep'")
     if monitor_file is None:
         import warnings
 
@@ -569,9 +573,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--ship", default=None, help="after training, copy model + statistics + config to this folder")
     ap.add_argument(
         "--vec-env",
-        choices=("batched", "dummy", "subproc", "mdep"),
+        choices=("auto", "batched", "dummy", "subproc", "mdep"),
         default=None,
-        help="override agents.vec_env: the batched env, one process env by env, SB3 SubprocVecEnv, or MDEPVectorEnv",
+        help="override agents.vec_env: the batched env (auto: where the wrappers allow), one process env by env, "
+        "SB3 SubprocVecEnv, or MDEPVectorEnv",
     )
     return ap
 

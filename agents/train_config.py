@@ -53,8 +53,9 @@ AGENT_DEFAULTS: dict[str, Any] = {
     "algo": None,  # "ppo", "sac" or "recurrent_ppo"; None: the config's folder name if it is one, else "ppo"
     "seed": 0,
     # "batched" (one process, one compiled call steps every sub-env: wrappers must pass the action through),
-    # "dummy" (one process, env by env), "subproc" (n_envs worker processes) or "mdep" (MDEPVectorEnv)
-    "vec_env": "batched",
+    # "dummy" (one process, env by env), "subproc" (n_envs worker processes), "mdep" (MDEPVectorEnv), or
+    # "auto" (batched unless a wrapper changes the action space, then dummy)
+    "vec_env": "auto",
     "eval_env": None,  # None: the training env id
     "eval_freq": 20000,  # env steps (divided by n_envs for the callback)
     "n_eval_episodes": 10,
@@ -62,7 +63,7 @@ AGENT_DEFAULTS: dict[str, Any] = {
     "checkpoint_minutes": 10.0,  # wall time between checkpoints (None: by steps only)
     "device": "cpu",
 }
-VEC_ENVS = ("batched", "dummy", "subproc", "mdep")
+VEC_ENVS = ("auto", "batched", "dummy", "subproc", "mdep")
 DEVICES = ("cpu", "cuda", "auto")
 
 

@@ -29,10 +29,11 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from mdep_env.envs import batched_kernel as BK
 from mdep_env.envs.batched import BatchedEpisodes, SlotEnv, wrap_slots
+from mdep_env.envs.mdep import MDEPEnv
 from mdep_env.envs.registration import ENV_IDS
 from mdep_env.envs.vector import MDEPVectorEnv
 
-__all__ = ["MDEPBatchedVecEnv", "MDEPSB3VecEnv", "WrapperChain", "unbatch_infos"]
+__all__ = ["MDEPBatchedVecEnv", "MDEPSB3VecEnv", "WrapperChain", "batchable", "unbatch_infos"]
 
 
 class WrapperChain:
@@ -83,6 +84,20 @@ def _wrapper_classes(wrappers: Sequence[Any]) -> list[type]:
             classes.append(w)
         classes.extend(cls for cls, _ in getattr(w, "classes", ()))
     return classes
+
+
+def batchable(env_id: str, env_kwargs: dict[str, Any] | None, wrap: Any) -> bool:
+    """Whether :class:`MDEPBatchedVecEnv` takes the wrapper ``wrap`` (None: no wrapper) on this env.
+
+    It takes wrappers that keep the action space (a wrapper that maps a smaller action space onto
+    the env's, as the structured and residual ones do, needs a per-env vector env). Builds one env.
+    """
+    if env_id.split(":", 1)[-1] not in ENV_IDS:
+        return False
+    if wrap is None:
+        return True
+    env = MDEPEnv(**_env_kwargs(env_id, env_kwargs))
+    return wrap(env).action_space == env.action_space
 
 
 class MDEPBatchedVecEnv(VecEnv):
