@@ -8,11 +8,14 @@ Each round runs every variant once (the order alternating between rounds) as a f
 set to its tree, and reads the run's ``meta.json``: ``steps_per_s`` is the env steps of
 ``model.learn`` over its wall time (rollouts, PPO updates and callbacks; not the process's
 start-up). Variants: ``baseline`` (the other tree with its config), ``this`` (this tree with
-its config), ``this-dummy`` and ``this-mdep`` (this tree with ``--vec-env dummy`` / ``mdep``).
+its config), ``this-dummy``, ``this-batched`` and ``this-mdep`` (this tree with ``--vec-env dummy`` /
+``batched`` / ``mdep``), and ``this@PATH`` (this tree with the config at PATH, e.g. a variant of
+the headline config with other n_envs / n_steps).
 Printed: each variant's median steps/s with its range, and the median per-round ratio to
 the baseline. A second part (``--profile``) runs one short training in this process under
 cProfile and prints where the time goes: the compiled kernel, the env layer, the wrappers,
-SB3's vector env (DummyVecEnv deep-copies every info dict), the policy and the PPO update.
+SB3's vector env (DummyVecEnv deep-copies every info dict; the batched env's compiled step of
+every sub-env), the policy and the PPO update.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ def run(tree: Path, config: str, steps: int, extra: list[str], out: Path) -> flo
     return float(json.loads((out / "meta.json").read_text())["steps_per_s"])
 
 
-def profile(config: str, steps: int) -> None:
+def profile(config: str, steps: int, vec_env: str | None) -> None:
     """Where a short training run's time goes (cProfile, this tree, in this process)."""
     import cProfile
     import pstats
@@ -48,7 +51,7 @@ def profile(config: str, steps: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         pr = cProfile.Profile()
         pr.enable()
-        train(config, str(Path(tmp) / "run"), None, None, steps, None, False, False)
+        train(config, str(Path(tmp) / "run"), None, None, steps, None, False, False, vec_env=vec_env)
         pr.disable()
     st = pstats.Stats(pr)
     cum = {}
@@ -62,6 +65,12 @@ def profile(config: str, steps: int) -> None:
         "DummyVecEnv.step_wait (all env steps, wrappers, deepcopy of infos)": cum.get(
             ("dummy_vec_env.py", "step_wait"), 0.0),
         "deepcopy (DummyVecEnv's infos and observations)": cum.get(("copy.py", "deepcopy"), 0.0),
+        "MDEPBatchedVecEnv.step_wait (all env steps, wrappers, infos)": cum.get(("vec_env.py", "step_wait"), 0.0),
+        "  the compiled step of every sub-env (batched_kernel.step_slots)": cum.get(
+            ("batched_kernel.py", "step_slots"), 0.0),
+        "  resets of finished sub-envs (BatchedEpisodes.reset_slot)": cum.get(("batched.py", "reset_slot"), 0.0),
+        "  info dicts (BatchedEpisodes.info)": cum.get(("batched.py", "info"), 0.0),
+        "policy forward in the rollouts (ActorCriticPolicy.forward)": cum.get(("policies.py", "forward"), 0.0),
         "collect_rollouts (env steps + policy forward)": cum.get(("on_policy_algorithm.py", "collect_rollouts"), 0.0),
         "PPO.train (the updates)": cum.get(("ppo.py", "train"), 0.0),
     }
@@ -76,11 +85,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--config", default="configs/ppo/default.yaml")
     p.add_argument("--steps", type=int, default=8192, help="env steps per run (2048 per PPO update by default)")
     p.add_argument("--rounds", type=int, default=3)
-    p.add_argument("--variants", default="baseline,this", help="comma list of baseline, this, this-dummy, this-mdep")
+    p.add_argument("--variants", default="baseline,this",
+                   help="comma list of baseline, this, this-dummy, this-batched, this-mdep, this@CONFIG_PATH")
     p.add_argument("--profile", action="store_true", help="also profile one run of this tree")
+    p.add_argument("--profile-vec-env", default=None, help="the profiled run's --vec-env (default: the config's)")
     args = p.parse_args(argv)
     trees = {"baseline": args.baseline.resolve(), "this": HERE}
-    extra = {"baseline": [], "this": [], "this-dummy": ["--vec-env", "dummy"], "this-mdep": ["--vec-env", "mdep"]}
+    extra = {"baseline": [], "this": [], "this-dummy": ["--vec-env", "dummy"], "this-batched": ["--vec-env", "batched"],
+             "this-mdep": ["--vec-env", "mdep"]}
     variants = args.variants.split(",")
     print(f"CPUs: {os.cpu_count()}, load average at start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     rates: dict[str, list[float]] = {v: [] for v in variants}
@@ -89,7 +101,9 @@ def main(argv: list[str] | None = None) -> int:
             order = variants if r % 2 == 0 else variants[::-1]
             for v in order:
                 tree = trees["baseline" if v == "baseline" else "this"]
-                rates[v].append(run(tree, args.config, args.steps, extra[v], Path(tmp) / f"{v}-{r}"))
+                config = v.split("@", 1)[1] if "@" in v else args.config
+                rates[v].append(run(tree, str(Path(config).resolve()) if "@" in v else config, args.steps,
+                                    extra.get(v, []), Path(tmp) / f"{v.replace('/', '_')}-{r}"))
             print(f"  round {r}: " + ", ".join(f"{v} {rates[v][-1]:.0f}" for v in variants) + " steps/s")
     for v in variants if args.rounds > 0 else []:
         x = rates[v]
@@ -100,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         print(line)
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if args.profile:
-        profile(args.config, args.steps)
+        profile(args.config, args.steps, args.profile_vec_env)
     return 0
 
 

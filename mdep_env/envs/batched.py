@@ -34,8 +34,9 @@ from mdep_env.envs.mdep import MDEPEnv, _ledger_dict
 from mdep_env.envs.vector import MDEPVectorEnv
 from mdep_env.physics import kernel as K
 from mdep_env.physics.constants import C_M_S
+from mdep_env.physics.first_compile import compile_notice
 
-__all__ = ["BatchedEpisodes", "MDEPBatchedVectorEnv", "SlotEnv", "make_vector_env"]
+__all__ = ["BatchedEpisodes", "MDEPBatchedVectorEnv", "SlotEnv", "make_vector_env", "merge_infos"]
 
 _LIST_TYPES = {
     "f1": numba.types.float64[::1],
@@ -164,8 +165,9 @@ class BatchedEpisodes:
         lists = self._lists
         status = self._status
         while True:
-            BK.step_slots(self._actions, self._ep, ei, lists["f1"], lists["f2"], lists["f3"], lists["i1"],
-                          self._out, self._obs, status)
+            with compile_notice(BK.step_slots, "the batched env's step", "30 s"):
+                BK.step_slots(self._actions, self._ep, ei, lists["f1"], lists["f2"], lists["f3"], lists["i1"],
+                              self._out, self._obs, status)
             pending = np.flatnonzero(run & (status != K.ST_DONE))
             if pending.size == 0:
                 break
@@ -341,6 +343,44 @@ def wrap_slots(batch: BatchedEpisodes, wrappers: Sequence[Callable[[gym.Env], gy
     return out
 
 
+def merge_infos(num_envs: int, infos: Sequence[tuple[int, dict[str, Any]]]) -> dict[str, Any]:
+    """Gymnasium's vector info of ``(env index, info)`` pairs: what ``VectorEnv._add_info`` builds, key by key.
+
+    ``_add_info`` merges one env's info at a time (a few us per key and env: for 64 envs more than the
+    compiled step itself); this merges one key at a time, with the same arrays (dtype from the first
+    env that has the key, in env order), ``_key`` masks and nesting.
+    """
+    pairs = sorted(infos, key=lambda p: p[0])
+    keys: dict[str, list[tuple[int, Any]]] = {}
+    for i, info in pairs:
+        for k, v in info.items():
+            keys.setdefault(k, []).append((i, v))
+    out: dict[str, Any] = {}
+    for k, col in keys.items():
+        idx = [i for i, _ in col]
+        first = col[0][1]
+        if k == "final_obs":
+            array = np.full(num_envs, None, dtype=object)
+            for i, v in col:
+                array[i] = v
+        elif isinstance(first, dict) and all(isinstance(v, dict) for _, v in col):
+            array = merge_infos(num_envs, col)
+        elif type(first) in (int, float, bool) or isinstance(first, np.number):
+            array = np.zeros(num_envs, dtype=type(first))
+            array[idx] = [v for _, v in col]
+        elif isinstance(first, np.ndarray):
+            array = np.zeros((num_envs, *first.shape), dtype=first.dtype)
+            array[idx] = [v for _, v in col]
+        else:
+            array = np.full(num_envs, None, dtype=object)
+            for i, v in col:
+                array[i] = v
+        mask = np.zeros(num_envs, dtype=np.bool_)
+        mask[idx] = True
+        out[k], out["_" + k] = array, mask
+    return out
+
+
 class MDEPBatchedVectorEnv(VectorEnv):
     """Gymnasium's vector env over :class:`BatchedEpisodes` (``gymnasium.make_vec``'s ``vector_entry_point``).
 
@@ -391,13 +431,13 @@ class MDEPBatchedVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} sub-envs; allowed one per sub-env")
-        infos: dict[str, Any] = {}
+        infos = []
         for i in range(self.num_envs):
             o, info = self._reset_one(i, seeds[i], options)
             self._obs[i] = o
-            infos = self._add_info(infos, info, i)
+            infos.append((i, info))
         self._needs_reset[:] = False
-        return self._obs.copy(), infos
+        return self._obs.copy(), merge_infos(self.num_envs, infos)
 
     def _reset_one(self, i: int, seed: int | None, options: dict[str, Any] | None):
         if self.slots is not None:
@@ -411,7 +451,7 @@ class MDEPBatchedVectorEnv(VectorEnv):
         rew = np.zeros(n)
         term = np.zeros(n, bool)
         trunc = np.zeros(n, bool)
-        infos: dict[str, Any] = {}
+        infos: list[tuple[int, dict[str, Any]]] = []
         if stepping.any():
             b.step(actions, mask=None if stepping.all() else stepping)
             out = b.out
@@ -431,13 +471,13 @@ class MDEPBatchedVectorEnv(VectorEnv):
                 else:
                     self._obs[i] = o
                 rew[i], term[i], trunc[i] = r, te, tr
-                infos = self._add_info(infos, info, i)
+                infos.append((i, info))
         for i in np.flatnonzero(self._needs_reset).tolist():
             o, info = self._reset_one(i, None, None)
             self._obs[i] = o
-            infos = self._add_info(infos, info, i)
+            infos.append((i, info))
         self._needs_reset = (term | trunc) if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
-        return self._obs.copy(), rew, term, trunc, infos
+        return self._obs.copy(), rew, term, trunc, merge_infos(n, infos)
 
     def _reset_info(self, i: int) -> dict[str, Any]:
         o, info = self._reset_one(i, None, None)

@@ -45,11 +45,15 @@ from mdep_env.physics import kernel as K
 from mdep_env.physics.budget import check_budget, max_reflectance, piecewise_constant
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
+from mdep_env.physics.first_compile import compile_notice
 from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
 from mdep_env.physics.progress import Progress, ProgressWatcher
 from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
+
+KERNEL_COMPILE_ABOUT = "1 min (20 s on a quiet 2-core machine)"
+"""How long the kernel's first compile takes (``benchmarks/bench_first_run.py`` measures it)."""
 
 _FIRST_CALL_S: list[float] = []
 """Time the first Simulator of this process spent loading (or compiling) the kernel, s."""
@@ -343,12 +347,15 @@ class Simulator:
         par[K.P_TF] = s.launch.t_final_s
         self._par = par
         t0 = time.perf_counter()
-        self.reset()
-        if not _FIRST_CALL_S:
+        if _FIRST_CALL_S:
+            self.reset()
+            return
+        with compile_notice(K.advance, "the cavity simulator's kernel", KERNEL_COMPILE_ABOUT):
+            self.reset()
             # load the compiled kernel now (reset loaded a part), so that no wall_time_s includes it
             self._kernel_advance(-math.inf, 0)  # returns at once: t_s = -inf is reached
             self.ledger()
-            _FIRST_CALL_S.append(time.perf_counter() - t0)
+        _FIRST_CALL_S.append(time.perf_counter() - t0)
 
     # ------------------------------------------------------------------ set-up
     def reset(self) -> SailState:

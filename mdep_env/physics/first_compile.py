@@ -4,8 +4,8 @@ numba compiles the kernels on their first call and caches the machine code on di
 in the ``__pycache__`` folders beside the package's sources, or, where those are not writable, in a
 user cache folder; ``NUMBA_CACHE_DIR`` moves it (numba's own setting). A later process loads the
 cache in about a second. :func:`compile_notice` prints one line to stderr when the cache for the
-compiled function it guards is missing or stale (the first run, or a changed source), once per
-process and function.
+compiled function it guards is missing or stale (the first run, or a changed source); it looks
+once per process and function (later calls cost a set lookup).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numba
 
 __all__ = ["cache_dir", "compile_notice", "is_cached"]
 
-_NOTICED: set[str] = set()
+_CHECKED: set[str] = set()  # functions whose cache was looked at in this process
 
 
 def cache_dir(func: Any) -> str:
@@ -48,8 +48,11 @@ def is_cached(func: Any) -> bool:
 def compile_notice(func: Any, what: str, about: str):
     """Print one line if ``func`` is not cached yet: ``what`` is being compiled, first run only, ``about`` long."""
     key = f"{func.py_func.__module__}.{func.py_func.__qualname__}"
-    if key not in _NOTICED and not is_cached(func):
-        _NOTICED.add(key)
+    if key in _CHECKED:
+        yield
+        return
+    _CHECKED.add(key)
+    if not is_cached(func):
         print(f"mdep_env: compiling {what} (first run only, about {about}; cached in {cache_dir(func)}, "
               "NUMBA_CACHE_DIR moves it)", file=sys.stderr, flush=True)
     yield

@@ -163,7 +163,7 @@ def lagrange4(x0, x1, x2, x3, x):
             d0 * d1 * d2 / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def lagrange4_slope(x0, x1, x2, x3, x):
     """Derivative at ``x`` of the cubic Lagrange weights for nodes x0..x3 (a tuple)."""
     d0 = x - x0
@@ -176,7 +176,7 @@ def lagrange4_slope(x0, x1, x2, x3, x):
             (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def kink_quadrature_error(a):
     """Error of the Dormand-Prince 5th-order quadrature over a unit step of max(0, x - a).
 
@@ -189,7 +189,7 @@ def kink_quadrature_error(a):
     return abs(e)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def find_piece(x, side, keys, npc, hint):
     """Index of the piece whose key range [keys[j,0], keys[j,3]] holds ``x``.
 
@@ -221,7 +221,7 @@ def find_piece(x, side, keys, npc, hint):
     return lo
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def control_index(g, side, ctrl_g, nctrl):
     """Index of the control segment that holds ground time ``g``."""
     lo, hi = 0, nctrl - 1
@@ -417,7 +417,7 @@ def piece_value(wts, pc, j, m):
     return wts[0] * pc[j, m, 0] + wts[1] * pc[j, m, 1] + wts[2] * pc[j, m, 2] + wts[3] * pc[j, m, 3]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     """Lab frequency of ground-arrival component ``m`` at ground time ``g`` (-1 if absent)."""
     j = find_piece(g, side, pc_g, npc, hint[0])
@@ -487,7 +487,7 @@ def in_band(w, p):
     return 1 if (p[0] <= w and (w < p[1] or p[1] == math.inf)) else 0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def dense(y0, y1, k1, k3, k4, k5, k6, k7, h, th, out, n):
     """Dormand-Prince 4th-order continuous extension of the first ``n`` state entries at fraction ``th``.
 
@@ -609,7 +609,7 @@ def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, sk, sp, stab, g
     return n
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def piece_integral(pg, vals, a, b):
     """Integral over ground time [a, b] of the cubic through (pg[k], vals[k]) (5-point Gauss)."""
     if b <= a:
@@ -653,6 +653,12 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
                    smp, aux, rec, rec_c, rec_level, hint, ynew, ytmp, k2, k3, k4, k5, k6, k7, kd, sst, ncs, bst,
                    gq, sx, vals):
     """The stepping loop of :func:`advance`, on scratch arrays it is given (it allocates nothing)."""
+    # typed (not literal) copies of evaluate's constant arguments: numba compiles a callee once per
+    # literal value it is called with, and the literal sides, slots and flags made six copies of
+    # evaluate, most of a cold first run's compile time (benchmarks/bench_first_run.py --profile)
+    RIGHT, INSIDE, LEFT = np.int64(1), np.int64(0), np.int64(-1)
+    YES, NO = np.bool_(True), np.bool_(False)
+    S0, S1, S3, S4, NONE = np.int64(0), np.int64(1), np.int64(3), np.int64(4), np.int64(0)
     ncap = pc_X.shape[1]
     pcap = pc_g.shape[0]
     fcap = fr_g.shape[0]
@@ -687,9 +693,9 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
             return ST_GROW_REC
         ci = control_index(v, 1, ctrl[0], nctrl)
         if st[S_FSAL] < 0.5:
-            ncs[0] = evaluate(v, y[IQ], y[IB], 1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+            ncs[0] = evaluate(v, y[IQ], y[IB], RIGHT, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
                               pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
-                              npc, hint, k1, True, 0, smp, aux, bst, 0)
+                              npc, hint, k1, YES, S0, smp, aux, bst, NONE)
             st[S_NEVAL] += 1
             st[S_FSAL] = 1.0
         else:
@@ -809,29 +815,29 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
             vend = stop_g if stop > 0 else v + h
             for i in range(NY):
                 ytmp[i] = y[i] + h * A21 * k1[i]
-            evaluate(v + C2 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k2, False, 1, smp, aux, bst, nbst)
+            evaluate(v + C2 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k2, NO, S1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-            evaluate(v + C3 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k3, False, 1, smp, aux, bst, nbst)
+            evaluate(v + C3 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k3, NO, S1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-            evaluate(v + C4 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k4, False, 1, smp, aux, bst, nbst)
+            evaluate(v + C4 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k4, NO, S1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-            evaluate(v + C5 * h, ytmp[IQ], ytmp[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k5, False, 1, smp, aux, bst, nbst)
+            evaluate(v + C5 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k5, NO, S1, smp, aux, bst, nbst)
             for i in range(NY):
                 ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-            evaluate(vend, ytmp[IQ], ytmp[IB], -1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k6, False, 1, smp, aux, bst, nbst)
+            evaluate(vend, ytmp[IQ], ytmp[IB], LEFT, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+                     pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, k6, NO, S1, smp, aux, bst, nbst)
             for i in range(NY):
                 ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-            ncs[3] = evaluate(vend, ynew[IQ], ynew[IB], -1, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+            ncs[3] = evaluate(vend, ynew[IQ], ynew[IB], LEFT, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
                               pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
-                              npc, hint, k7, True, 3, smp, aux, bst, nbst)
+                              npc, hint, k7, YES, S3, smp, aux, bst, nbst)
             st[S_NEVAL] += 6
             if ynew[IB] >= 1.0 or not math.isfinite(ynew[IB]):
                 err = 1e10
@@ -929,18 +935,18 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
             # interior Lobatto samples from the dense output
             for s, th_ in ((1, L1), (2, L2)):
                 dense(y, ynew, k1, k3, k4, k5, k6, k7, h, th_, kd, 2)
-                ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
+                ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], INSIDE, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
                                   gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
-                                  npc, hint, k2, True, s, smp, aux, bst, nbst)
+                                  npc, hint, k2, YES, s, smp, aux, bst, nbst)
                 sst[s, 0] = v + th_ * h
                 sst[s, 1] = kd[IQ]
                 sst[s, 2] = kd[IB]
             # the stored history is a cubic through these samples: check it at the midpoint, since
             # its error feeds the next round trip and the Runge-Kutta estimate cannot see it
             dense(y, ynew, k1, k3, k4, k5, k6, k7, h, 0.5, kd, 2)
-            nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], 0, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
+            nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], INSIDE, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp,
                           gtab, pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl,
-                          npc, hint, k2, True, 4, smp, aux, bst, nbst)
+                          npc, hint, k2, YES, S4, smp, aux, bst, nbst)
             st[S_NEVAL] += 3
             sx[:] = 0.0
             for s in range(4):
@@ -1096,8 +1102,9 @@ def _advance_steps(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, 
                 for i in range(nl):
                     smp[c, 2, i] = smp[c, 3, i]  # keep the left limits for the alive check
             npc2 = int(st[S_NPC])
-            nr = evaluate(v_end, y[IQ], y[IB], 1, ci2, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
-                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc2, hint, k1, True, 0, smp, aux, bst, 0)
+            nr = evaluate(v_end, y[IQ], y[IB], RIGHT, ci2, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+                          pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc2, hint, k1, YES, S0, smp, aux,
+                          bst, NONE)
             st[S_NEVAL] += 1
             st[S_NCOMP0] = nr
             g_img = v_end + 2.0 * y[IQ] / C
