@@ -114,11 +114,13 @@ class MDEPBatchedVecEnv(VecEnv):
     wrappers : sequence of callables
         Applied to each sub-env (``env -> env``), in order; each must pass the action through
         unchanged (a wrapper that changes it raises ``ValueError`` at the first step: use ``MDEPSB3VecEnv``).
+    threads : int, optional
+        Threads stepping the sub-envs (default: one per core).
     """
 
     def __init__(self, env_id: str, n_envs: int, env_kwargs: dict[str, Any] | None = None,
-                 wrappers: Sequence[Any] = ()) -> None:
-        self.batch = BatchedEpisodes(n_envs, _env_kwargs(env_id, env_kwargs))
+                 wrappers: Sequence[Any] = (), threads: int | None = None) -> None:
+        self.batch = BatchedEpisodes(n_envs, _env_kwargs(env_id, env_kwargs), threads)
         self.slots = wrap_slots(self.batch, wrappers)
         self._wrappers = tuple(wrappers)
         one = self.slots[0] if self.slots else self.batch.envs[0]
@@ -179,8 +181,9 @@ class MDEPBatchedVecEnv(VecEnv):
         return self._obs.copy(), rews, dones, infos
 
     def close(self) -> None:
-        for env in self.slots or self.batch.envs:
+        for env in self.slots or ():
             env.close()
+        self.batch.close()
 
     # ---------------------------------------------------------------- attributes (on the synced sub-envs)
     def _target(self, i: int) -> gym.Env:

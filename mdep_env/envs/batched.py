@@ -3,9 +3,10 @@
 :class:`BatchedEpisodes` holds N independent episodes (*slots*). Each slot is a real
 :class:`~mdep_env.envs.mdep.MDEPEnv` (its scenario draw, ``np_random`` stream, telemetry delay
 and history), which resets it: a reset is once per episode and stays the readable Python. A step
-of every slot is one call of :func:`mdep_env.envs.batched_kernel.step_slots` (MDEPEnv.step
-transcribed, ``numba.prange`` over the slots); Python then only builds the info dicts. Every slot
-is bit for bit the single env with the same seed and actions (``tests/envs/test_batched.py``).
+of every slot is compiled code, :func:`mdep_env.envs.batched_kernel.step_slots` (MDEPEnv.step
+transcribed; one thread per core steps a part of the slots, without the GIL); Python then only
+builds the info dicts. Every slot is bit for bit the single env with the same seed and actions
+(``tests/envs/test_batched.py``).
 
 Two faces use it: :class:`MDEPBatchedVectorEnv` here (Gymnasium's ``VectorEnv``, what
 ``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds) and ``agents.vec_env.MDEPBatchedVecEnv``
@@ -19,7 +20,9 @@ Two faces use it: :class:`MDEPBatchedVectorEnv` here (Gymnasium's ``VectorEnv``,
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import gymnasium as gym
@@ -64,11 +67,21 @@ class BatchedEpisodes:
         Number of slots.
     env_kwargs : dict
         Keyword arguments of :class:`MDEPEnv` (every slot the same).
+    threads : int, optional
+        Threads stepping the slots, the calling one included (default: one per core).
     """
 
-    def __init__(self, num_envs: int, env_kwargs: dict[str, Any]) -> None:
+    def __init__(self, num_envs: int, env_kwargs: dict[str, Any], threads: int | None = None) -> None:
         if not (isinstance(num_envs, int) and num_envs >= 1):
             raise ValueError(f"num_envs = {num_envs!r} is out of range; allowed an int >= 1")
+        cores = len(os.sched_getaffinity(0))
+        if threads is None:
+            threads = cores
+        if not (isinstance(threads, int) and 1 <= threads <= 64):
+            raise ValueError(f"threads = {threads!r} is out of range; allowed an int in [1, 64] (default: {cores})")
+        #: threads stepping the slots (the calling one included)
+        self.threads = min(threads, num_envs)
+        self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
         self.num_envs = n = num_envs
         self.envs = [MDEPEnv(**env_kwargs) for _ in range(n)]
         e0 = self.envs[0]
@@ -166,8 +179,7 @@ class BatchedEpisodes:
         status = self._status
         while True:
             with compile_notice(BK.step_slots, "the batched env's step", "30 s"):
-                BK.step_slots(self._actions, self._ep, ei, lists["f1"], lists["f2"], lists["f3"], lists["i1"],
-                              self._out, self._obs, status)
+                self._step_parts(lists, status)
             pending = np.flatnonzero(run & (status != K.ST_DONE))
             if pending.size == 0:
                 break
@@ -178,6 +190,27 @@ class BatchedEpisodes:
             ei[:, BK.I_RUN] = run
         done = (self._out[:, BK.O_TERM] + self._out[:, BK.O_TRUNC]) > 0.0
         self._live[stepped] = ~done[stepped]
+
+    def _step_parts(self, lists: dict[str, Any], status: np.ndarray) -> None:
+        """:func:`batched_kernel.step_slots` of every part, the parts on the pool's threads and this one."""
+        args = (self._actions, self._ep, self._ei, lists["f1"], lists["f2"], lists["f3"], lists["i1"], self._out,
+                self._obs, status)
+        n = self.threads
+        if self._pool is None or int(self._ei[:, BK.I_RUN].sum()) < 2:
+            BK.step_slots(0, 1, *args)
+            return
+        futures = [self._pool.submit(BK.step_slots, part, n, *args) for part in range(1, n)]
+        BK.step_slots(0, n, *args)
+        for f in futures:
+            f.result()
+
+    def close(self) -> None:
+        """Stop the stepping threads and close the sub-envs."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        for env in self.envs:
+            env.close()
 
     def end(self, i: int) -> None:
         """Mark slot ``i``'s episode over (a wrapper ended it): it steps again after a reset."""
@@ -394,6 +427,8 @@ class MDEPBatchedVectorEnv(VectorEnv):
         ``info["final_obs"]`` / ``info["final_info"]`` carry the last step). Declared in ``metadata``.
     wrappers : sequence of callables
         Per-sub-env wrappers (each ``env -> env``) that pass the action through (see :class:`SlotEnv`).
+    threads : int, optional
+        Threads stepping the sub-envs (default: one per core).
     **env_kwargs
         Keyword arguments of :class:`MDEPEnv` (a registered id's are given by ``make_vec``).
     """
@@ -401,7 +436,8 @@ class MDEPBatchedVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 wrappers: Sequence[Callable[[gym.Env], gym.Env]] = (), **env_kwargs: Any) -> None:
+                 wrappers: Sequence[Callable[[gym.Env], gym.Env]] = (), threads: int | None = None,
+                 **env_kwargs: Any) -> None:
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
@@ -411,7 +447,7 @@ class MDEPBatchedVectorEnv(VectorEnv):
             raise ValueError("autoreset_mode = 'Disabled' is not supported; allowed 'NextStep', 'SameStep'")
         if env_kwargs.get("render_mode") is not None:
             raise ValueError("render_mode: the batched env does not render; allowed None (render a single MDEPEnv)")
-        self.batch = BatchedEpisodes(num_envs, env_kwargs)
+        self.batch = BatchedEpisodes(num_envs, env_kwargs, threads)
         self.slots = wrap_slots(self.batch, wrappers)
         self.num_envs = num_envs
         self.metadata = {**self.metadata, "autoreset_mode": mode}
@@ -508,8 +544,7 @@ class MDEPBatchedVectorEnv(VectorEnv):
             setattr(env, name, v)
 
     def close_extras(self, **kwargs: Any) -> None:
-        for env in self.batch.envs:
-            env.close()
+        self.batch.close()
 
 
 _PROCESS_OPTIONS = ("num_workers", "spin_us", "start_method")

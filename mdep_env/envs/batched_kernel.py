@@ -6,8 +6,10 @@ advance to the interval's end (the kernel's own :func:`~mdep_env.physics.kernel.
 slot's :class:`~mdep_env.physics.cavity.Simulator` buffers), the reward, the history row and the
 observation, in the same floating-point operations in the same order, so that every slot is bit
 for bit the single env (``tests/envs/test_batched.py`` steps both side by side). The slots are
-spread over the cores with ``numba.prange``; the work of a step varies a lot between slots (the
-solver's steps per interval), so they are handed out one by one (``numba.set_parallel_chunksize``).
+spread over the cores by a few Python threads, each running :func:`step_slots` on its part
+without the GIL. (``numba.prange`` measured worse: its OpenMP threading layer, the one found
+beside torch, keeps its workers spinning after each parallel loop, and on 2 cores they took the
+core from the policy's forward pass and the PPO update; ``docs/training.md``, "Speed".)
 
 Why this is compiled code reaching into the physics kernel, rather than calls through the
 Simulator facade: the facade is Python, and per-episode Python is what this module removes.
@@ -419,10 +421,13 @@ def slot_step(s, actions, ep, ei, f1, f2, f3, i1, out, obs):
     return K.ST_DONE
 
 
-@numba.njit(cache=True, parallel=True)
-def step_slots(actions, ep, ei, f1, f2, f3, i1, out, obs, status):
-    """:func:`slot_step` of every slot with ``ei[s, I_RUN]`` set, in parallel; statuses into ``status``."""
-    n = ep.shape[0]
-    for s in numba.prange(n):
+@numba.njit(cache=True, nogil=True)
+def step_slots(part, parts, actions, ep, ei, f1, f2, f3, i1, out, obs, status):
+    """:func:`slot_step` of the slots ``part, part + parts, ...`` that have ``ei[s, I_RUN]`` set; statuses into ``status``.
+
+    Without the GIL: ``parts`` threads step the interleaved parts at once (the step cost varies
+    from slot to slot; interleaving spreads the expensive ones).
+    """
+    for s in range(part, ep.shape[0], parts):
         if ei[s, I_RUN] == 1:
             status[s] = slot_step(s, actions, ep, ei, f1, f2, f3, i1, out, obs)
