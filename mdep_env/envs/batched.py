@@ -26,11 +26,9 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import gymnasium as gym
-import numba
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from numba import typed
 
 from mdep_env.envs import batched_kernel as BK
 from mdep_env.envs.mdep import MDEPEnv, _ledger_dict
@@ -41,21 +39,8 @@ from mdep_env.physics.first_compile import compile_notice
 
 __all__ = ["BatchedEpisodes", "MDEPBatchedVectorEnv", "SlotEnv", "make_vector_env", "merge_infos"]
 
-_LIST_TYPES = {
-    "f1": numba.types.float64[::1],
-    "f2": numba.types.float64[:, ::1],
-    "f3": numba.types.float64[:, :, ::1],
-    "i1": numba.types.int64[::1],
-}
 _FIELDS = {"f1": BK.F1, "f2": BK.F2, "f3": BK.F3, "i1": BK.I1}
-_PLACEHOLDER = {"f1": np.zeros(1), "f2": np.zeros((1, 1)), "f3": np.zeros((1, 1, 1)), "i1": np.zeros(1, np.int64)}
-
-
-def _typed_list(kind: str, n: int) -> typed.List:
-    lst = typed.List.empty_list(_LIST_TYPES[kind])
-    for _ in range(n * len(_FIELDS[kind])):
-        lst.append(_PLACEHOLDER[kind])
-    return lst
+_ORDER = BK.F1 + BK.F2 + BK.F3 + BK.I1  # point_slot's array arguments
 
 
 class BatchedEpisodes:
@@ -88,7 +73,8 @@ class BatchedEpisodes:
         self.observation_space = e0.observation_space
         self.action_space = e0.action_space
         self._na = e0.action_space.shape[0]
-        self._lists = {kind: _typed_list(kind, n) for kind in _FIELDS}
+        lists = BK.new_lists(n, np.zeros(1), np.zeros((1, 1)), np.zeros((1, 1, 1)), np.zeros(1, np.int64))
+        self._lists = dict(zip(_FIELDS, lists, strict=True))
         self._ep = np.zeros((n, BK.NE))
         self._ei = np.zeros((n, BK.NI), np.int64)
         self._out = np.zeros((n, BK.NO))
@@ -136,11 +122,8 @@ class BatchedEpisodes:
                  c["power_fraction"], c["cutoff_ratio"], c["focus_ratio"])
 
     def _point(self, i: int, buf: dict[str, Any]) -> None:
-        for kind, names in _FIELDS.items():
-            lst = self._lists[kind]
-            base = i * len(names)
-            for j, name in enumerate(names):
-                lst[base + j] = buf[name]
+        L = self._lists
+        BK.point_slot(i, L["f1"], L["f2"], L["f3"], L["i1"], *(buf[name] for name in _ORDER))
 
     def sync(self, i: int) -> MDEPEnv:
         """Write slot ``i``'s step state back into its MDEPEnv (which can then step on its own); returns it."""

@@ -31,6 +31,7 @@ import math
 
 import numba
 import numpy as np
+from numba.typed import List
 
 from mdep_env.envs.observation import assemble, bin_power
 from mdep_env.physics import kernel as K
@@ -431,3 +432,44 @@ def step_slots(part, parts, actions, ep, ei, f1, f2, f3, i1, out, obs, status):
     for s in range(part, ep.shape[0], parts):
         if ei[s, I_RUN] == 1:
             status[s] = slot_step(s, actions, ep, ei, f1, f2, f3, i1, out, obs)
+
+
+@numba.njit(cache=True)
+def new_lists(n, p1, p2, p3, pi):
+    """The four typed lists of ``n`` slots, every entry the placeholder of its kind.
+
+    Made and filled by cached compiled code: the typed list's own Python methods compile
+    themselves in every new process (~10 s for the four kinds, measured inside a training's first
+    resets); these functions load from the cache.
+    """
+    f1 = List()
+    f2 = List()
+    f3 = List()
+    i1 = List()
+    for _ in range(n * len(F1)):
+        f1.append(p1)
+    for _ in range(n * len(F2)):
+        f2.append(p2)
+    for _ in range(n * len(F3)):
+        f3.append(p3)
+    for _ in range(n * len(I1)):
+        i1.append(pi)
+    return f1, f2, f3, i1
+
+
+@numba.njit(cache=True)
+def point_slot(s, f1, f2, f3, i1, par, y, st, k1, sp, gp, th_p, pc_cum, pc_E, fr_g, tel, norm, lo, hi, last_action,
+               ctrl, stab, gtab, th_c, pc_g, pc_t, pc_lo, pc_hi, aux, rec, hist, pc_X, pc_Y, pc_W, smp, rec_c,
+               pc_n, pc_tl, fr_j):
+    """Point slot ``s``'s entries of the lists at these arrays (the order of F1, F2, F3, I1)."""
+    b = s * len(F1)
+    f1[b + PAR], f1[b + Y], f1[b + ST], f1[b + K1], f1[b + SP] = par, y, st, k1, sp
+    f1[b + GP], f1[b + TH_P], f1[b + PC_CUM], f1[b + PC_E], f1[b + FR_G] = gp, th_p, pc_cum, pc_E, fr_g
+    f1[b + TEL], f1[b + NORM], f1[b + LO], f1[b + HI], f1[b + LAST_ACTION] = tel, norm, lo, hi, last_action
+    b = s * len(F2)
+    f2[b + CTRL], f2[b + STAB], f2[b + GTAB], f2[b + TH_C], f2[b + PC_G], f2[b + PC_T] = ctrl, stab, gtab, th_c, pc_g, pc_t
+    f2[b + PC_LO], f2[b + PC_HI], f2[b + AUX], f2[b + REC], f2[b + HIST] = pc_lo, pc_hi, aux, rec, hist
+    b = s * len(F3)
+    f3[b + PC_X], f3[b + PC_Y], f3[b + PC_W], f3[b + SMP], f3[b + REC_C] = pc_X, pc_Y, pc_W, smp, rec_c
+    b = s * len(I1)
+    i1[b + PC_N], i1[b + PC_TL], i1[b + FR_J] = pc_n, pc_tl, fr_j
