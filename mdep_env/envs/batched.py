@@ -26,6 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import gymnasium as gym
+import numba
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -53,17 +54,19 @@ class BatchedEpisodes:
     env_kwargs : dict
         Keyword arguments of :class:`MDEPEnv` (every slot the same).
     threads : int, optional
-        Threads stepping the slots, the calling one included (default: one per core).
+        Threads stepping the slots, the calling one included (default: one per core, at most
+        ``NUMBA_NUM_THREADS``; on a machine whose cores are busy with other jobs 1 measured faster).
     """
 
     def __init__(self, num_envs: int, env_kwargs: dict[str, Any], threads: int | None = None) -> None:
         if not (isinstance(num_envs, int) and num_envs >= 1):
             raise ValueError(f"num_envs = {num_envs!r} is out of range; allowed an int >= 1")
-        cores = len(os.sched_getaffinity(0))
+        default = min(numba.config.NUMBA_NUM_THREADS, len(os.sched_getaffinity(0)))
         if threads is None:
-            threads = cores
+            threads = default
         if not (isinstance(threads, int) and 1 <= threads <= 64):
-            raise ValueError(f"threads = {threads!r} is out of range; allowed an int in [1, 64] (default: {cores})")
+            raise ValueError(f"threads = {threads!r} is out of range; allowed an int in [1, 64] (default: {default}, "
+                             "the cores or NUMBA_NUM_THREADS)")
         #: threads stepping the slots (the calling one included)
         self.threads = min(threads, num_envs)
         self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
