@@ -52,8 +52,8 @@ from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
 
-KERNEL_COMPILE_ABOUT = "1 min (20 s on a quiet 2-core machine)"
-"""How long the kernel's first compile takes (``benchmarks/bench_first_run.py`` measures it)."""
+KERNEL_COMPILE_ABOUT = "1-2 min"
+"""How long the kernel's first compile takes on 2 cores (85 s with the cores busy: ``benchmarks/bench_first_run.py``)."""
 
 _FIRST_CALL_S: list[float] = []
 """Time the first Simulator of this process spent loading (or compiling) the kernel, s."""
