@@ -146,8 +146,11 @@ def test_memory_sensitive_cases_end_fast_in_bounded_memory(limited, case, needle
 
 
 def test_make_vec_without_main_guard_says_what_to_add(tmp_path):
+    # only the multi-process env (num_workers) starts workers that re-run the script
     script = tmp_path / "noguard.py"
-    script.write_text("import gymnasium\nimport mdep_env\nenv = gymnasium.make_vec('MDEP-Seed-v0', num_envs=2)\n")
+    script.write_text(
+        "import gymnasium\nimport mdep_env\nenv = gymnasium.make_vec('MDEP-Seed-v0', num_envs=2, num_workers=2)\n"
+    )
     p = subprocess.run(
         [sys.executable, str(script)], capture_output=True, text=True, timeout=120,
         env=dict(os.environ, PYTHONPATH=str(REPO)),
@@ -156,6 +159,20 @@ def test_make_vec_without_main_guard_says_what_to_add(tmp_path):
     last = p.stderr.strip().splitlines()[-1]
     assert "RuntimeError" in last and 'if __name__ == "__main__":' in last and "line 3" in last, last
     assert "died" not in p.stderr
+
+
+def test_batched_make_vec_needs_no_main_guard(tmp_path):
+    script = tmp_path / "noguard_batched.py"
+    script.write_text(
+        "import gymnasium\nimport mdep_env\nenv = gymnasium.make_vec('MDEP-Seed-v0', num_envs=2)\n"
+        "env.reset(seed=0)\nprint(type(env.unwrapped).__name__)\nenv.close()\n"
+    )
+    p = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+        env=dict(os.environ, PYTHONPATH=str(REPO)),
+    )
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.strip().splitlines()[-1] == "MDEPBatchedVectorEnv"
 
 
 @pytest.mark.parametrize(
