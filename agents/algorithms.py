@@ -1,7 +1,9 @@
 """The training algorithms agents.train runs, as data: their SB3 class, config keys and value ranges.
 
-Three algorithms, from the field's libraries: ``ppo`` (Stable-Baselines3 ``PPO``), ``sac``
-(Stable-Baselines3 ``SAC``) and ``recurrent_ppo`` (sb3-contrib ``RecurrentPPO``, an LSTM policy).
+Four algorithms, from the field's libraries: ``ppo`` (Stable-Baselines3 ``PPO``), ``sac``
+(Stable-Baselines3 ``SAC``), ``recurrent_ppo`` (sb3-contrib ``RecurrentPPO``, an LSTM policy) and
+``ppo_lagrangian`` (SB3's ``PPO`` with a Lagrange multiplier on a thermal cost budget, the small
+layer of :mod:`agents.ppo_lagrangian`).
 A config names its algorithm with ``agents.algo`` or, as rl-zoo3 does, by the folder it sits in
 (``configs/sac/x.yaml``); rl-zoo3's ``ppo_lstm`` is accepted for ``recurrent_ppo``.
 
@@ -49,6 +51,10 @@ _PPO_KEYS = frozenset(
         "target_kl",
         "stats_window_size",
     }
+)
+# the keywords agents.ppo_lagrangian.PPOLagrangian adds to PPO's
+_LAGRANGIAN_KEYS = frozenset(
+    {"cost_limit", "cost_margin", "lagrangian_init", "lagrangian_lr", "lagrangian_max", "cost_gamma", "cost_gae_lambda"}
 )
 _SAC_KEYS = frozenset(
     {
@@ -131,6 +137,14 @@ ALGORITHMS: dict[str, Algorithm] = {
         ("MlpPolicy", "CnnPolicy", "MultiInputPolicy"),
         off_policy=True,
     ),
+    "ppo_lagrangian": Algorithm(
+        "ppo_lagrangian",
+        "agents.ppo_lagrangian",
+        "PPOLagrangian",
+        _PPO_KEYS | _LAGRANGIAN_KEYS,
+        ("learning_rate", "clip_range", "clip_range_vf"),
+        ("MlpPolicy", "CnnPolicy", "MultiInputPolicy"),
+    ),
     "recurrent_ppo": Algorithm(
         "recurrent_ppo",
         "sb3_contrib",
@@ -141,7 +155,7 @@ ALGORITHMS: dict[str, Algorithm] = {
         recurrent=True,
     ),
 }
-ALIASES = {"ppo_lstm": "recurrent_ppo", "recurrentppo": "recurrent_ppo"}  # rl-zoo3's name, SB3's class name
+ALIASES = {"ppo_lstm": "recurrent_ppo", "recurrentppo": "recurrent_ppo", "ppo_lag": "ppo_lagrangian", "ppolag": "ppo_lagrangian"}
 
 
 def canonical_name(name: Any) -> str | None:
@@ -251,6 +265,16 @@ _CHECKS: dict[str, dict[str, tuple[Any, str]]] = {
     },
 }
 _CHECKS["recurrent_ppo"] = _CHECKS["ppo"]
+_CHECKS["ppo_lagrangian"] = {
+    **_CHECKS["ppo"],
+    "cost_limit": _at_least(0.0),
+    "cost_margin": ((lambda v: _is_num(v) and 0.0 <= v < 1.0), "a number in [0, 1)"),
+    "lagrangian_init": _at_least(0.0),
+    "lagrangian_lr": _at_least(0.0),
+    "lagrangian_max": ((lambda v: v is None or (_is_num(v) and v > 0)), "a number > 0 or null"),
+    "cost_gamma": ((lambda v: v is None or (_is_num(v) and 0.0 < v <= 1.0)), "a number in (0, 1] or null"),
+    "cost_gae_lambda": ((lambda v: v is None or (_is_num(v) and 0.0 < v <= 1.0)), "a number in (0, 1] or null"),
+}
 
 
 def check_values(algo: Algorithm, kw: dict[str, Any], src: str) -> None:

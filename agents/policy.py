@@ -17,7 +17,7 @@ import numpy as np
 from agents.algorithms import ALGORITHMS
 from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
 from agents.common import OBS_BETA, Policy, structured_to_controls
-from agents.controllers.learned import FrameHistory, SB3Actor, frame_stack_of, run_algo
+from agents.controllers.learned import SB3Actor, input_history, run_algo
 from agents.literals import parse_kwargs
 from mdep_env.yaml_input import load_yaml_file
 
@@ -27,8 +27,9 @@ SHIPPED_POLICIES_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY_DIR = SHIPPED_POLICIES_DIR / "default"
 # wrappers whose action mapping PPOPolicy reproduces on a plain env (at most one of them)
 KNOWN_WRAPPERS = ("StructuredActionWrapper", "ResidualFeedbackWrapper")
-# wrappers that leave the action alone: a training-only reward, and the frame stack (replayed by FrameHistory)
-PASS_THROUGH_WRAPPERS = ("SafetyMarginReward", "FrameStackObservation")
+# wrappers that leave the action alone: a training-only reward, and the inputs SB3Actor replays
+# (the frame stack, the delay-aware buffer: agents.controllers.learned.input_history)
+PASS_THROUGH_WRAPPERS = ("SafetyMarginReward", "FrameStackObservation", "DelayAwareObservation")
 
 
 def _is_shipped(folder: Path) -> bool:
@@ -107,7 +108,8 @@ class PPOPolicy(Policy):
             )
         elif hp.get("normalize"):
             raise FileNotFoundError(f"{npz} does not exist (config.yaml trains with normalize)")
-        self.actor = SB3Actor(self.model, ALGORITHMS[self.algo].recurrent, self.vecnorm, FrameHistory(*frame_stack_of(cfg)))
+        history = input_history(cfg, int(self.model.action_space.shape[0]))
+        self.actor = SB3Actor(self.model, ALGORITHMS[self.algo].recurrent, self.vecnorm, history)
         self._heuristic = None
         if self.wrapper == "ResidualFeedbackWrapper":
             from agents.baselines import FeedbackHeuristic

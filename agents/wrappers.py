@@ -1,4 +1,4 @@
-"""Action wrappers PPO learns in (their mapping is reproduced by :class:`agents.policy.PPOPolicy`)."""
+"""Wrappers PPO learns in: action mappings (reproduced by :class:`agents.policy.PPOPolicy`) and the delay-aware input."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ import numpy as np
 
 from agents.baselines import FeedbackHeuristic
 from agents.common import StructuredActionWrapper
+from agents.delay_aware import OBS_LIGHT_TIME, InFlightCommands
 
-__all__ = ["ResidualFeedbackWrapper", "StructuredActionWrapper", "residual_controls"]
+__all__ = ["DelayAwareObservation", "ResidualFeedbackWrapper", "StructuredActionWrapper", "residual_controls"]
 
 POWER_LOG2_RANGE = 1.0  # power = heuristic x 2^(a0 * range)
 CUTOFF_EXTRA = 0.005  # cut-off = heuristic x (1 + CUTOFF_EXTRA (a1 + 1))
@@ -63,3 +64,36 @@ class ResidualFeedbackWrapper(gym.Wrapper):
         if self.shaping_penalty > 0.0 and tp is not None and lim:
             reward = reward - self.shaping_penalty * max(0.0, tp / (self.shaping_margin * lim) - 1.0)
         return obs, float(reward), terminated, truncated, info
+
+
+class DelayAwareObservation(gym.Wrapper):
+    """The observation plus the commands still in flight (:mod:`agents.delay_aware`): a Markov input under delay.
+
+    ``n_commands`` is the buffer size in commands: at least the task's longest round trip in control
+    intervals, ``ceil(2 lt_max / dt)`` (MDEP-Delayed-v0: lt_max < 30 s, dt = 5 s, 12; docs/learning.md).
+    Built from the observation and the actions sent through this wrapper only: ``info`` is passed
+    on untouched and never read. :class:`agents.controllers.learned.LearnedPolicy` rebuilds the
+    same input at run time from ``view.obs`` and its own actions.
+    """
+
+    def __init__(self, env: gym.Env, n_commands: int = 12) -> None:
+        super().__init__(env)
+        box = env.observation_space
+        na = int(env.action_space.shape[0])
+        self.history = InFlightCommands(n_commands, na)
+        k = self.history.n_commands
+        lo = np.concatenate([box.low, np.tile(np.r_[-np.ones(na), 0.0], k), [0.0, 0.0]]).astype(np.float32)
+        # a lead is at most one round trip: 2 x the light-time bound of entry 4
+        hi_lead = 2.0 * float(box.high[OBS_LIGHT_TIME])
+        hi = np.concatenate([box.high, np.tile(np.r_[np.ones(na), hi_lead], k), [1.0, 1.0]]).astype(np.float32)
+        self.observation_space = gym.spaces.Box(lo, hi, dtype=np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.history.reset()
+        return self.history.push(obs), info
+
+    def step(self, action):
+        self.history.sent(action)
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self.history.push(obs), reward, terminated, truncated, info

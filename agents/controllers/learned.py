@@ -16,9 +16,18 @@ import gymnasium as gym
 import numpy as np
 
 from agents.controllers.ground import GroundPolicy, GroundView
+from agents.delay_aware import InFlightCommands, delay_aware_of
 from mdep_env.yaml_input import load_yaml_file
 
-__all__ = ["FrameHistory", "LearnedPolicy", "SB3Actor", "SafetyMarginReward", "frame_stack_of", "run_algo"]
+__all__ = [
+    "FrameHistory",
+    "LearnedPolicy",
+    "SB3Actor",
+    "SafetyMarginReward",
+    "frame_stack_of",
+    "input_history",
+    "run_algo",
+]
 
 
 class SafetyMarginReward(gym.Wrapper):
@@ -118,6 +127,17 @@ class FrameHistory:
         self._frames.append(o)
         return np.stack(self._frames)
 
+    def sent(self, action: np.ndarray) -> None:
+        """The command sent (a frame stack keeps none; :class:`agents.delay_aware.InFlightCommands` does)."""
+
+
+def input_history(config: dict[str, Any], n_actions: int) -> FrameHistory | InFlightCommands:
+    """What builds a run's network input from the observations: its frame stack, or its delay-aware buffer."""
+    n = delay_aware_of(config)
+    if n is not None:
+        return InFlightCommands(n, n_actions)
+    return FrameHistory(*frame_stack_of(config))
+
 
 def run_algo(run_dir: str | Path, cfg: dict[str, Any] | None = None) -> str:
     """The algorithm of a run folder: ``meta.json["algo"]`` and config.yaml's ``agents.algo``.
@@ -169,7 +189,7 @@ class SB3Actor:
     decision of an episode (``episode_start``), as SB3's ``evaluate_policy`` drives it.
     """
 
-    def __init__(self, model, recurrent: bool, vecnorm=None, frames: FrameHistory | None = None) -> None:
+    def __init__(self, model, recurrent: bool, vecnorm=None, frames: FrameHistory | InFlightCommands | None = None) -> None:
         self.model, self.recurrent, self.vecnorm = model, bool(recurrent), vecnorm
         self.frames = frames or FrameHistory(1)
         self.reset()
@@ -191,7 +211,9 @@ class SB3Actor:
         else:
             a, _ = self.model.predict(o, deterministic=deterministic)
         self._start = False
-        return np.asarray(a, dtype=np.float64).reshape(-1)
+        a = np.asarray(a, dtype=np.float64).reshape(-1)
+        self.frames.sent(a)
+        return a
 
 
 class LearnedPolicy(GroundPolicy):
@@ -235,8 +257,9 @@ class LearnedPolicy(GroundPolicy):
                 f"python -m agents.artifacts convert {npz.with_suffix('.pkl')} {npz}"
             )
         self.vecnorm = vecnorm
-        self.stack, padding = frame_stack_of(cfg)
-        self.actor = SB3Actor(self.model, spec.recurrent, vecnorm, FrameHistory(self.stack, padding))
+        self.stack, _ = frame_stack_of(cfg)
+        history = input_history(cfg, int(self.model.action_space.shape[0]))
+        self.actor = SB3Actor(self.model, spec.recurrent, vecnorm, history)
 
     def reset(self, env=None) -> None:
         super().reset(env)

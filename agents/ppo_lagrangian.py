@@ -1,0 +1,217 @@
+"""PPO-Lagrangian on Stable-Baselines3's PPO: the thermal limit as a constraint, not as a reward cliff.
+
+A constrained MDP (Altman 1999): maximise the return subject to ``E[sum_t c_t] <= d`` per episode.
+PPO-Lagrangian (Ray, Achiam & Amodei 2019, the Safety Gym baselines; OmniSafe's ``PPOLag``)
+solves the saddle point ``min_{lambda >= 0} max_pi J_R(pi) - lambda (J_C(pi) - d)``:
+
+* after each rollout the multiplier takes a projected gradient step on the episodes' mean cost
+  ``J_C`` (the episodes that ended in the rollout), ``lambda <- clip(lambda + lr (J_C - d), 0, lambda_max)``;
+  OmniSafe steps the same loss ``-lambda (J_C - d)`` with Adam, here plain ascent so that the step
+  is ``lr`` per unit of excess cost and the multiplier reaches exactly 0 once the constraint holds;
+* the policy is updated by SB3's PPO on the advantage ``(A_R - lambda A_C) / (1 + lambda)``
+  (OmniSafe's ``_compute_adv_surrogate``), ``A_C`` the GAE of the costs under a separate cost
+  critic trained here on the cost returns. Both advantages are standardised over the rollout first
+  (OmniSafe does the same), so ``lambda`` weighs them independently of ``VecNormalize``'s reward scale.
+
+Everything else (clipping, the reward critic, the optimiser, saving) is SB3's PPO, unchanged.
+
+The cost of a step is computed from ``info`` by the training loop only: ``max(0, T_peak_step /
+T_limit - cost_margin) / (1 - cost_margin)`` (0 below ``cost_margin`` of the limit, 1 at the limit,
+more past it; ``T_peak_step_K`` is the true peak over the step's solver samples). It never enters
+the observation: the policy's input is the env's (wrapped) observation, nothing else.
+
+Logged each update (SB3 logger: the progress table, progress.csv, TensorBoard): ``lagrangian/lambda``,
+``lagrangian/ep_cost_mean`` (J_C), ``lagrangian/cost_limit``, ``lagrangian/episodes``,
+``lagrangian/cost_value_loss``, ``lagrangian/step_cost_mean``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.utils import obs_as_tensor
+
+__all__ = ["PPOLagrangian", "step_cost", "update_multiplier"]
+
+COST_ADV_STD_FLOOR = 1e-2
+"""Floor of the cost advantages' std when standardising: a rollout without cost has A_C ~ critic noise,
+which must not be blown up to unit variance."""
+
+
+def step_cost(T_peak_step_K: float | None, T_limit_K: float | None, margin: float) -> float:
+    """The constraint cost of one step: ``max(0, T_peak_step / T_limit - margin) / (1 - margin)``; 0 without a limit."""
+    if T_peak_step_K is None or not T_limit_K:
+        return 0.0
+    return max(0.0, float(T_peak_step_K) / float(T_limit_K) - margin) / (1.0 - margin)
+
+
+def update_multiplier(lam: float, ep_cost_mean: float, cost_limit: float, lr: float, lam_max: float | None) -> float:
+    """One projected gradient-ascent step of the Lagrange multiplier on ``lambda (J_C - d)``."""
+    lam = lam + lr * (ep_cost_mean - cost_limit)
+    lam = max(0.0, lam)
+    return min(lam, lam_max) if lam_max is not None else lam
+
+
+class _CostRecorder:
+    """Collects each step's cost (from ``info``) and the costs of the episodes that end, during a rollout."""
+
+    def __init__(self, margin: float) -> None:
+        self.margin = margin
+        self.costs: list[np.ndarray] = []
+        self.episode_costs: list[float] = []
+        self._running: np.ndarray | None = None
+
+    def start_rollout(self, n_envs: int) -> None:
+        self.costs = []
+        self.episode_costs = []
+        if self._running is None or len(self._running) != n_envs:
+            self._running = np.zeros(n_envs)
+
+    def record(self, infos, dones) -> None:
+        c = np.array([step_cost(i.get("T_peak_step_K"), i.get("T_limit_K"), self.margin) for i in infos])
+        self.costs.append(c)
+        self._running += c
+        for k in np.flatnonzero(dones):
+            self.episode_costs.append(float(self._running[k]))
+            self._running[k] = 0.0
+
+
+class PPOLagrangian(PPO):
+    """SB3 ``PPO`` with a Lagrange multiplier on a per-episode cost budget (see the module docstring).
+
+    Parameters (besides PPO's)
+    --------------------------
+    cost_limit : float
+        The budget ``d`` on the episode's summed cost.
+    cost_margin : float
+        The fraction of ``T_limit`` where the cost starts (in [0, 1)).
+    lagrangian_init, lagrangian_lr, lagrangian_max : float
+        Initial multiplier, its step per unit of excess episode cost, its upper bound (None: none).
+    cost_gamma, cost_gae_lambda : float
+        Discount and GAE lambda of the cost advantages (None: PPO's ``gamma`` and ``gae_lambda``).
+    """
+
+    def __init__(
+        self,
+        policy,
+        env,
+        cost_limit: float = 1.0,
+        cost_margin: float = 0.97,
+        lagrangian_init: float = 0.0,
+        lagrangian_lr: float = 0.05,
+        lagrangian_max: float | None = 100.0,
+        cost_gamma: float | None = None,
+        cost_gae_lambda: float | None = None,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        if not 0.0 <= cost_margin < 1.0:
+            raise ValueError(f"PPOLagrangian: cost_margin = {cost_margin} must be in [0, 1)")
+        self.cost_limit = float(cost_limit)
+        self.cost_margin = float(cost_margin)
+        self.lagrangian_multiplier = float(lagrangian_init)
+        self.lagrangian_lr = float(lagrangian_lr)
+        self.lagrangian_max = None if lagrangian_max is None else float(lagrangian_max)
+        self.cost_gamma = cost_gamma
+        self.cost_gae_lambda = cost_gae_lambda
+        super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)
+
+    # ----------------------------------------------------------------- model and saving
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        pol = self.policy
+        arch = pol.net_arch.get("vf", [64, 64]) if isinstance(pol.net_arch, dict) else list(pol.net_arch)
+        layers: list[th.nn.Module] = []
+        n_in = int(np.prod(self.observation_space.shape))
+        for width in arch:
+            layers += [th.nn.Linear(n_in, width), pol.activation_fn()]
+            n_in = width
+        layers.append(th.nn.Linear(n_in, 1))
+        self.cost_critic = th.nn.Sequential(th.nn.Flatten(), *layers).to(self.device)
+        self.cost_optimizer = th.optim.Adam(self.cost_critic.parameters(), lr=self.lr_schedule(1.0))
+        self._cost_recorder = _CostRecorder(self.cost_margin)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "cost_critic", "cost_optimizer", "_cost_recorder"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, other = super()._get_torch_save_params()
+        return [*state_dicts, "cost_critic", "cost_optimizer"], other
+
+    # ----------------------------------------------------------------- rollouts and updates
+    def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
+        self._cost_recorder.start_rollout(env.num_envs)
+        return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+
+    def _update_info_buffer(self, infos, dones=None) -> None:
+        # SB3 calls this once per env step of a rollout, with every env's info: the costs are read here
+        super()._update_info_buffer(infos, dones)
+        self._cost_recorder.record(infos, dones)
+
+    def _cost_values(self, obs) -> th.Tensor:
+        return self.cost_critic(obs.float()).flatten()
+
+    def _cost_advantages(self) -> tuple[np.ndarray, np.ndarray]:
+        """GAE of the rollout's costs under the cost critic; (advantages, returns), shape (n_steps, n_envs)."""
+        buf = self.rollout_buffer
+        costs = np.stack(self._cost_recorder.costs)  # (n_steps, n_envs)
+        gamma = self.gamma if self.cost_gamma is None else float(self.cost_gamma)
+        lam = self.gae_lambda if self.cost_gae_lambda is None else float(self.cost_gae_lambda)
+        n, m = costs.shape
+        with th.no_grad():
+            obs = th.as_tensor(buf.observations.reshape(n * m, -1), device=self.device)
+            values = self._cost_values(obs).cpu().numpy().reshape(n, m)
+            last = self._cost_values(obs_as_tensor(self._last_obs, self.device)).cpu().numpy()
+        adv = np.zeros((n, m))
+        gae = np.zeros(m)
+        for t in reversed(range(n)):
+            # the launch ends at t_F: no cost after an episode's last step, truncated or not
+            if t == n - 1:
+                nonterminal, v_next = 1.0 - self._last_episode_starts.astype(float), last
+            else:
+                nonterminal, v_next = 1.0 - buf.episode_starts[t + 1], values[t + 1]
+            delta = costs[t] + gamma * v_next * nonterminal - values[t]
+            gae = delta + gamma * lam * nonterminal * gae
+            adv[t] = gae
+        return adv, adv + values
+
+    def _fit_cost_critic(self, returns: np.ndarray) -> float:
+        obs = th.as_tensor(self.rollout_buffer.observations.reshape(returns.size, -1), device=self.device)
+        target = th.as_tensor(returns.reshape(-1), dtype=th.float32, device=self.device)
+        losses = []
+        for _ in range(self.n_epochs):
+            perm = th.randperm(len(target), device=self.device)
+            for i in range(0, len(target), self.batch_size):
+                idx = perm[i : i + self.batch_size]
+                loss = th.nn.functional.mse_loss(self._cost_values(obs[idx]), target[idx])
+                self.cost_optimizer.zero_grad()
+                loss.backward()
+                th.nn.utils.clip_grad_norm_(self.cost_critic.parameters(), self.max_grad_norm)
+                self.cost_optimizer.step()
+                losses.append(loss.item())
+        return float(np.mean(losses))
+
+    def train(self) -> None:
+        rec = self._cost_recorder
+        if rec.episode_costs:
+            jc = float(np.mean(rec.episode_costs))
+            self.lagrangian_multiplier = update_multiplier(
+                self.lagrangian_multiplier, jc, self.cost_limit, self.lagrangian_lr, self.lagrangian_max
+            )
+            self.logger.record("lagrangian/ep_cost_mean", jc)
+        adv_c, ret_c = self._cost_advantages()
+        lam = self.lagrangian_multiplier
+        buf = self.rollout_buffer
+        adv_r = buf.advantages
+        adv_r = (adv_r - adv_r.mean()) / (adv_r.std() + 1e-8)
+        adv_c = (adv_c - adv_c.mean()) / max(float(adv_c.std()), COST_ADV_STD_FLOOR)
+        buf.advantages = ((adv_r - lam * adv_c) / (1.0 + lam)).astype(np.float32)
+        self.logger.record("lagrangian/cost_value_loss", self._fit_cost_critic(ret_c))
+        self.logger.record("lagrangian/lambda", lam)
+        self.logger.record("lagrangian/cost_limit", self.cost_limit)
+        self.logger.record("lagrangian/episodes", len(rec.episode_costs))
+        self.logger.record("lagrangian/step_cost_mean", float(np.mean(rec.costs)))
+        super().train()

@@ -1,0 +1,42 @@
+# PPO-Lagrangian (agents.ppo_lagrangian: SB3's PPO, a Lagrange multiplier on a thermal cost budget) on
+# MDEP-Delayed-v0 with the delay-aware observation (agents.wrappers.DelayAwareObservation: the observation
+# plus the commands still in flight and the ground clock). Raw action space, env reward only: no shaping,
+# no forfeit; safety is the constraint E[sum_t c_t] <= cost_limit per launch, c_t =
+# max(0, T_peak_step / T_limit - 0.98) / 0.02 (training signal from info; never in the observation).
+# n_commands 18: full power for the whole launch with the thermal failure disabled reaches a light time of
+# 40.7 s on Delayed (Identify's q0 x 1.2 adds <= 1.8 s): ceil(2 x 42.5 s / 5 s) = 17, plus one.
+# Pilot of docs/learning.md (issue 23); training seeds below 1000:
+#   python -m agents.train --config configs/ppo/delayed_lagrangian_delay_aware.yaml --seed 0 \
+#       --out /work/runs/ppo/lag_da_s0 --n-timesteps 300000 --no-progress --tensorboard
+MDEP-Delayed-v0:
+  n_envs: 8
+  n_timesteps: !!float 2e6
+  policy: 'MlpPolicy'
+  n_steps: 256            # x 8 envs = 2048 steps per update (~20 launches)
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  cost_limit: 1.0         # per launch: one step at the limit, or ~5 steps at 0.984 T_limit
+  cost_margin: 0.98
+  lagrangian_init: 0.0
+  lagrangian_lr: 0.05     # multiplier step per unit of excess mean episode cost, per update
+  lagrangian_max: 100.0
+  normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
+  env_wrapper:
+    - agents.wrappers.DelayAwareObservation:
+        n_commands: 18
+agents:
+  algo: ppo_lagrangian
+  seed: 0
+  vec_env: dummy
+  eval_env: MDEP-Delayed-v0
+  eval_freq: 40000
+  n_eval_episodes: 5
+  checkpoint_freq: 100000

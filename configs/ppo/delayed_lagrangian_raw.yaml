@@ -1,0 +1,34 @@
+# As configs/ppo/delayed_lagrangian_delay_aware.yaml (PPO-Lagrangian on MDEP-Delayed-v0, same cost and budget)
+# but on the raw observation (the env's 20 entries, the last action among them): the observation arm of the
+# pilot of docs/learning.md (issue 23).
+#   python -m agents.train --config configs/ppo/delayed_lagrangian_raw.yaml --seed 0 \
+#       --out /work/runs/ppo/lag_raw_s0 --n-timesteps 300000 --no-progress --tensorboard
+MDEP-Delayed-v0:
+  n_envs: 8
+  n_timesteps: !!float 2e6
+  policy: 'MlpPolicy'
+  n_steps: 256            # x 8 envs = 2048 steps per update (~20 launches)
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  cost_limit: 1.0         # per launch: one step at the limit, or ~5 steps at 0.984 T_limit
+  cost_margin: 0.98
+  lagrangian_init: 0.0
+  lagrangian_lr: 0.05     # multiplier step per unit of excess mean episode cost, per update
+  lagrangian_max: 100.0
+  normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
+agents:
+  algo: ppo_lagrangian
+  seed: 0
+  vec_env: dummy
+  eval_env: MDEP-Delayed-v0
+  eval_freq: 40000
+  n_eval_episodes: 5
+  checkpoint_freq: 100000
