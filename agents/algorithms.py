@@ -115,8 +115,13 @@ class Algorithm:
         return getattr(importlib.import_module(self.module), self.class_name)
 
     def default(self, key: str) -> Any:
-        """The class's default value of keyword ``key``."""
-        return inspect.signature(self.cls().__init__).parameters[key].default
+        """The class's default value of keyword ``key`` (from the first class in its MRO whose ``__init__`` names it:
+        a subclass such as PPOLagrangian passes PPO's keywords on through ``**kwargs``)."""
+        for klass in self.cls().__mro__:
+            params = inspect.signature(klass.__init__).parameters
+            if key in params:
+                return params[key].default
+        raise KeyError(f"{self.class_name} takes no keyword {key!r}")
 
 
 ALGORITHMS: dict[str, Algorithm] = {

@@ -1,7 +1,7 @@
-# As configs/ppo/delayed_lagrangian_delay_aware.yaml (PPO-Lagrangian on MDEP-Delayed-v0, same cost and budget)
+# As configs/ppo_lagrangian/delayed_delay_aware.yaml (PPO-Lagrangian on MDEP-Delayed-v0, same cost and budget)
 # but on the raw observation (the env's 20 entries, the last action among them): the observation arm of the
 # pilot of docs/learning.md (issue 23).
-#   python -m agents.train --config configs/ppo/delayed_lagrangian_raw.yaml --seed 0 \
+#   python -m agents.train --config configs/ppo_lagrangian/delayed_raw.yaml --seed 0 \
 #       --out /work/runs/ppo/lag_raw_s0 --n-timesteps 300000 --no-progress --tensorboard
 MDEP-Delayed-v0:
   n_envs: 8
