@@ -160,7 +160,13 @@ ALGORITHMS: dict[str, Algorithm] = {
         recurrent=True,
     ),
 }
-ALIASES = {"ppo_lstm": "recurrent_ppo", "recurrentppo": "recurrent_ppo", "ppo_lag": "ppo_lagrangian", "ppolag": "ppo_lagrangian"}
+# rl-zoo3's name, SB3's class name, OmniSafe's name
+ALIASES = {
+    "ppo_lstm": "recurrent_ppo",
+    "recurrentppo": "recurrent_ppo",
+    "ppo_lag": "ppo_lagrangian",
+    "ppolag": "ppo_lagrangian",
+}
 
 
 def canonical_name(name: Any) -> str | None:

@@ -6,9 +6,10 @@ The student is an SB3 ``PPO`` model with the policy architecture of ``configs/pp
 mean is regressed (mean squared error on the raw action) onto a teacher's actions. At run time it
 is exactly what :class:`agents.controllers.learned.LearnedPolicy` loads: ``model.zip``,
 ``vecnormalize.npz`` (observation statistics) and ``config.yaml`` (its ``env_wrapper`` names the
-``FrameStackObservation`` the student's input is built with), so the benchmark and
-``agents.selection`` evaluate it without a new code path. It sees only the observation: no
-``info``, no simulator, no heuristic inside.
+``FrameStackObservation`` or the ``agents.wrappers.DelayAwareObservation`` the student's input is built
+with), so the benchmark and ``agents.selection`` evaluate it without a new code path. It sees only the
+observation (and, with the delay-aware input, the commands executed): no ``info``, no simulator, no
+heuristic inside.
 
 DAgger (Ross, Gordon & Bagnell 2011): iteration 0 rolls out the teacher; iteration ``i`` rolls
 out the mixture that executes the teacher's action with probability ``beta_i = beta_decay^i`` at
@@ -27,7 +28,8 @@ outside the tuning (0-7), selection (1000-1099) and held-out (10000 up) seeds
 Run folder: ``model.zip``, ``vecnormalize.npz``, ``config.yaml`` (the env section, then
 ``agents`` and ``distill``), ``meta.json`` (``algo: ppo``; ``timesteps`` = labelled decisions;
 the teacher, the episode seeds, per-iteration rollout figures and the compute: teacher CPU s,
-training CPU s, wall s) and ``dataset.npz`` (the aggregated inputs and labels).
+training CPU s, wall s) and ``dataset.npz`` (the aggregated inputs and labels, and each decision's env
+reward and launch index: the value targets of a warm start, :mod:`agents.warm_start`).
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode, setup_of
-from agents.controllers.learned import FrameHistory, frame_stack_of
+from agents.controllers.learned import FrameHistory, frame_stack_of, input_history
+from agents.delay_aware import InFlightCommands
 from agents.train_config import ConfigError, load_config, read_config_mapping, wrapper_spec
 from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int, run_command
 
@@ -153,8 +156,12 @@ def load_distill_config(path: str | Path | dict[str, Any]) -> tuple[str, dict[st
     settings = DistillSettings.from_dict(data.pop("distill", None), src)
     env_id, hp, agent = load_config(data)
     stack, _ = frame_stack_of({env_id: hp})
-    if any(n.rsplit(".", 1)[-1] != "FrameStackObservation" for n, _ in wrapper_spec(hp)):
-        raise ConfigError(f"{src}: {env_id}.env_wrapper: a student takes gymnasium.wrappers.FrameStackObservation only")
+    names = [n.rsplit(".", 1)[-1] for n, _ in wrapper_spec(hp)]
+    if len(names) > 1 or any(n not in ("FrameStackObservation", "DelayAwareObservation") for n in names):
+        raise ConfigError(
+            f"{src}: {env_id}.env_wrapper: a student takes one of gymnasium.wrappers.FrameStackObservation "
+            "and agents.wrappers.DelayAwareObservation"
+        )
     if stack < 1:
         raise ConfigError(f"{src}: {env_id}.env_wrapper: FrameStackObservation.stack_size must be >= 1")
     return env_id, hp, agent, settings
@@ -198,12 +205,14 @@ class Student:
 class DAggerMixture(GroundPolicy):
     """The teacher queried at every decision; the teacher's or the student's action executed.
 
-    The student's input is built from ``view.obs`` alone (:class:`FrameHistory`, as at run time);
-    ``info`` and the seed go to a privileged teacher only. ``inputs`` and ``labels`` collect
-    (stacked observation, teacher action) for every decision.
+    The student's input is built from ``view.obs`` and the commands executed (:class:`FrameHistory`
+    or :class:`agents.delay_aware.InFlightCommands`, as at run time); ``info`` and the seed go to a
+    privileged teacher only. ``inputs`` and ``labels`` collect (input, teacher action) for every decision.
     """
 
-    def __init__(self, teacher: GroundPolicy, student: Student | None, beta: float, frames: FrameHistory, rng) -> None:
+    def __init__(
+        self, teacher: GroundPolicy, student: Student | None, beta: float, frames: FrameHistory | InFlightCommands, rng
+    ) -> None:
         super().__init__()
         self.teacher, self.student, self.beta, self.frames, self.rng = teacher, student, float(beta), frames, rng
         self.name = f"dagger({teacher.name})"
@@ -230,9 +239,12 @@ class DAggerMixture(GroundPolicy):
         self.inputs.append(x)
         self.labels.append(a_t)
         if self.student is None or self.rng.random() < self.beta:
-            return a_t
-        self.student_steps += 1
-        return self.student.act(x)
+            a = a_t
+        else:
+            self.student_steps += 1
+            a = self.student.act(x)
+        self.frames.sent(a)
+        return a
 
     def act(self, view: GroundView) -> np.ndarray:
         return self._step(view, None)
@@ -347,9 +359,8 @@ def distill(
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     seeds = rng.permutation(check_seed_range(*s.episode_seeds))[: s.iterations * s.episodes_per_iteration].tolist()
-    stack, padding = frame_stack_of({env_id: hp})
-
     model, venv = _build_model(env_id, hp, seed)
+    n_actions = int(model.action_space.shape[0])
     env = gym.make(env_id)
     for w in env_wrappers or []:
         env = w(env)
@@ -357,6 +368,8 @@ def distill(
     teacher = make_teacher(env_id, s)
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
+    rewards: list[np.ndarray] = []  # the env's reward of each decision, and its launch: value targets of a warm start
+    episode_of: list[np.ndarray] = []
     student: Student | None = None
     stats = None
     t_wall, t_cpu = time.time(), time.process_time()
@@ -364,11 +377,13 @@ def distill(
     iters = []
     for it in range(s.iterations):
         beta = s.beta_decay**it
-        mix = DAggerMixture(teacher, student, beta, FrameHistory(stack, padding), rng)
+        mix = DAggerMixture(teacher, student, beta, input_history({env_id: hp}, n_actions), rng)
         ep_seeds = seeds[it * s.episodes_per_iteration : (it + 1) * s.episodes_per_iteration]
         dv, viol = [], 0
         for es in ep_seeds:
             rec = run_ground_episode(env, mix, int(es), env_id, setup)
+            rewards.append(np.asarray(rec.rewards, dtype=np.float64))
+            episode_of.append(np.full(len(rec.rewards), len(episode_of), dtype=np.int64))
             dv.append(0.0 if rec.violation else float(rec.delta_v_over_c))
             viol += bool(rec.violation)
         xs.append(np.stack(mix.inputs))
@@ -403,7 +418,13 @@ def distill(
     model.save(tmp)
     tmp.replace(run / "model.zip")
     stats.save(run / "vecnormalize.npz")
-    np.savez_compressed(run / "dataset.npz", inputs=np.concatenate(xs), labels=np.concatenate(ys))
+    np.savez_compressed(
+        run / "dataset.npz",
+        inputs=np.concatenate(xs),
+        labels=np.concatenate(ys),
+        rewards=np.concatenate(rewards),
+        episode=np.concatenate(episode_of),
+    )
     import yaml
 
     hp = {**copy.deepcopy(hp), "n_timesteps": int(sum(r["decisions"] for r in iters))}  # labelled decisions

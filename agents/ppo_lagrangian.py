@@ -13,7 +13,8 @@ solves the saddle point ``min_{lambda >= 0} max_pi J_R(pi) - lambda (J_C(pi) - d
   critic trained here on the cost returns. Both advantages are standardised over the rollout first
   (OmniSafe does the same), so ``lambda`` weighs them independently of ``VecNormalize``'s reward scale.
 
-Everything else (clipping, the reward critic, the optimiser, saving) is SB3's PPO, unchanged.
+Everything else (clipping, the reward critic, the optimiser, saving) is SB3's PPO, unchanged. A warm
+start (:mod:`agents.warm_start`) adds a decaying imitation pass after each update.
 
 The cost of a step is computed from ``info`` by the training loop only: ``max(0, T_peak_step /
 T_limit - cost_margin) / (1 - cost_margin)`` (0 below ``cost_margin`` of the limit, 1 at the limit,
@@ -33,6 +34,8 @@ import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.utils import obs_as_tensor
+
+from agents.warm_start import imitation_coef
 
 __all__ = ["PPOLagrangian", "step_cost", "update_multiplier"]
 
@@ -135,7 +138,15 @@ class PPOLagrangian(PPO):
         self._cost_recorder = _CostRecorder(self.cost_margin)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "cost_critic", "cost_optimizer", "_cost_recorder"]
+        # the imitation reference is re-attached from the warm_start section on resume (agents.warm_start)
+        return [
+            *super()._excluded_save_params(),
+            "cost_critic",
+            "cost_optimizer",
+            "_cost_recorder",
+            "imitation_reference",
+            "warm_start",
+        ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts, other = super()._get_torch_save_params()
@@ -215,3 +226,30 @@ class PPOLagrangian(PPO):
         self.logger.record("lagrangian/episodes", len(rec.episode_costs))
         self.logger.record("lagrangian/step_cost_mean", float(np.mean(rec.costs)))
         super().train()
+        ref = getattr(self, "imitation_reference", None)
+        if ref is not None:
+            coef = imitation_coef(self.warm_start, self.num_timesteps)
+            self.logger.record("warm_start/imitation_coef", coef)
+            if coef > 0.0:
+                self.logger.record("warm_start/imitation_mse", self._imitate(ref, coef, self.warm_start.imitation_epochs))
+
+    def _imitate(self, ref, coef: float, epochs: int) -> float:
+        """``epochs`` passes of ``coef |mu(s) - mu_ref(s)|^2`` over the rollout's observations; the mean squared error."""
+        buf = self.rollout_buffer
+        obs = th.as_tensor(buf.observations.reshape(buf.buffer_size * buf.n_envs, -1), device=self.device).float()
+        with th.no_grad():
+            target = ref.get_distribution(obs).distribution.mean
+        self.policy.set_training_mode(True)
+        errs = []
+        for _ in range(epochs):
+            perm = th.randperm(len(obs), device=self.device)
+            for i in range(0, len(obs), self.batch_size):
+                idx = perm[i : i + self.batch_size]
+                mse = th.nn.functional.mse_loss(self.policy.get_distribution(obs[idx]).distribution.mean, target[idx])
+                self.policy.optimizer.zero_grad()
+                (coef * mse).backward()
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+                errs.append(mse.item())
+        self.policy.set_training_mode(False)
+        return float(np.mean(errs)) if errs else float("nan")

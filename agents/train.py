@@ -71,6 +71,7 @@ from agents.train_config import (
     algo_kwargs,
     env_kwargs,
     load_config,
+    load_warm_start,
     make_wrapper,
     normalize_kwargs,
     ppo_kwargs,
@@ -304,6 +305,7 @@ def train(
     n_envs = int(hp["n_envs"])
     nk = normalize_kwargs(hp)
     spec = ALGORITHMS[agent["algo"]]
+    warm = load_warm_start(config, spec.name)
     kw = algo_kwargs(hp, spec.name)
     policy = hp.get("policy", spec.policies[0])
     try:
@@ -375,10 +377,20 @@ def train(
         else:
             model = spec.cls()(policy, venv, seed=seed, device=agent["device"], verbose=min(verbose, 1), **kw)
             done = 0
+        warm_meta = None
+        if warm is not None:
+            from agents import warm_start
+
+            if ckpt is None:
+                warm_meta = warm_start.apply(model, venv if nk is not None else None, warm, str(config))
+            else:
+                warm_start.reattach(model, warm)
         model.set_logger(_make_logger(run_dir, verbose, tensorboard, append))
 
         used = {env_id: copy.deepcopy(hp), "agents": dict(agent)}
         used["agents"]["resumed_from"] = str(ckpt) if ckpt else None
+        if warm is not None:
+            used["warm_start"] = warm.to_dict()
         with open(run_dir / "config.yaml", "w") as fh:
             yaml.safe_dump(used, fh, sort_keys=False)
 
@@ -427,6 +439,8 @@ def train(
             resumed_from=str(ckpt) if ckpt else None,
             segments=[*old_meta.get("segments", []), segment],
         )
+        if warm_meta is not None:
+            meta["warm_start"] = warm_meta
         write_json_atomic(run_dir / "meta.json", meta)
 
         status, error = "failed", None

@@ -31,6 +31,7 @@ __all__ = [
     "ConfigError",
     "algo_kwargs",
     "load_config",
+    "load_warm_start",
     "make_wrapper",
     "normalize_kwargs",
     "ppo_kwargs",
@@ -195,6 +196,21 @@ def load_config(path: str | Path | dict[str, Any], env_id: str | None = None) ->
         raise ConfigError(f"{src}: agents.eval_env = {agent['eval_env']!r} is not one of {', '.join(reg.ENV_IDS)}")
     _check_hp(hp, f"{src}: {env_id}", ALGORITHMS[agent["algo"]])
     return env_id, hp, agent
+
+
+def load_warm_start(path: str | Path | dict[str, Any], algo: str):
+    """The checked ``warm_start`` section of a config (:class:`agents.warm_start.WarmStart`), or None.
+
+    A warm start needs ``agents.algo: ppo_lagrangian`` (its imitation term lives there; with
+    ``lagrangian_lr: 0`` the multiplier stays 0 and the update is PPO's).
+    """
+    from agents.warm_start import warm_start_settings
+
+    data, src = read_config_mapping(path)
+    w = warm_start_settings(data.get("warm_start") if isinstance(data, dict) else None, src)
+    if w is not None and algo != "ppo_lagrangian":
+        raise ConfigError(f"{src}: warm_start needs agents.algo = ppo_lagrangian (got {algo!r})")
+    return w
 
 
 def wrapper_spec(hp: dict[str, Any], src: str = "config") -> list[tuple[str, dict[str, Any]]]:

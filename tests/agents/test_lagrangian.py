@@ -27,7 +27,7 @@ def test_the_multiplier_rises_above_budget_and_falls_to_exactly_zero_below():
     for _ in range(20):
         lam = update_multiplier(lam, ep_cost_mean=0.0, cost_limit=1.0, lr=0.1, lam_max=None)
         seen.append(lam)
-    assert all(b <= a for a, b in zip(seen, seen[1:])) and lam == 0.0
+    assert all(b <= a for a, b in zip(seen, seen[1:], strict=False)) and lam == 0.0
     assert update_multiplier(0.0, 1e6, 1.0, 1.0, lam_max=50.0) == 50.0
 
 

@@ -93,7 +93,7 @@ def test_the_wrapper_never_reads_info_and_equals_the_history_fed_by_hand():
     raw = _launch(gym.make("MDEP-Delayed-v0"), actions)
     wrapped = _launch(DelayAwareObservation(_PoisonInfo(gym.make("MDEP-Delayed-v0")), n_commands=18), actions)
     h = InFlightCommands(18, NA)
-    for k, (o, w) in enumerate(zip(raw, wrapped)):
+    for k, (o, w) in enumerate(zip(raw, wrapped, strict=True)):
         np.testing.assert_array_equal(w, h.push(o))
         if k < len(actions):
             h.sent(actions[k])
