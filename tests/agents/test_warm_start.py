@@ -98,7 +98,8 @@ def test_warm_started_ppo_starts_as_the_student_and_fine_tunes(student, tmp_path
     # after one short update the policy mean is still close to the student's on the student's data
     hp = model_hyperparameters(run_hyperparameters(student / "config.yaml"), "ppo")
     s_model = load_model(student / "model.zip", "ppo", hp=hp)
-    r_model = load_model(run / "model.zip", "ppo_lagrangian", hp={"policy": "MlpPolicy", "policy_kwargs": hp["policy_kwargs"]})
+    r_hp = {"policy": "MlpPolicy", "policy_kwargs": hp["policy_kwargs"]}
+    r_model = load_model(run / "model.zip", "ppo_lagrangian", hp=r_hp)
     stats = NormalizationStats.load(student / "vecnormalize.npz")
     x = th.as_tensor(stats.normalize_obs(np.load(student / "dataset.npz")["inputs"][:50]), dtype=th.float32)
     with th.no_grad():
@@ -110,13 +111,12 @@ def test_warm_started_ppo_starts_as_the_student_and_fine_tunes(student, tmp_path
 
 
 def test_value_pretraining_fits_the_teachers_returns(student):
-    from agents import warm_start
-    from agents.train import make_env
-    from agents.train_config import load_config, normalize_kwargs
-
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents import warm_start
     from agents.ppo_lagrangian import PPOLagrangian
+    from agents.train import make_env
+    from agents.train_config import load_config, normalize_kwargs
 
     cfg = _config(student)
     env_id, hp, _ = load_config(cfg)
