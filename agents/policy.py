@@ -66,6 +66,11 @@ class PPOPolicy(Policy):
     :class:`agents.wrappers.ResidualFeedbackWrapper`, read from config.yaml), so the policy
     runs on a plain ``gymnasium.make("MDEP-v0")``.
 
+    **Privileged** when the run is a residual on the feedback heuristic (``privileged`` is then True):
+    :class:`agents.baselines.FeedbackHeuristic` reads the true state from ``info`` (``T_peak_step_K``,
+    ``beta``, ``light_time_s``, ``t_s``), which no ground station has. The shipped MDEP-v0 default
+    (agents/policies/default) is such a run; the structured and raw-action runs read only the observation.
+
     A folder with ``SHA256SUMS`` is verified first (a shipped folder must have one, covering the
     model and statistics); a mismatch raises :class:`agents.artifacts.ChecksumError`. A folder
     whose statistics exist only as SB3's ``vecnormalize.pkl`` is refused
@@ -111,6 +116,7 @@ class PPOPolicy(Policy):
         history = input_history(cfg, int(self.model.action_space.shape[0]))
         self.actor = SB3Actor(self.model, ALGORITHMS[self.algo].recurrent, self.vecnorm, history)
         self._heuristic = None
+        self.privileged = self.wrapper == "ResidualFeedbackWrapper"
         if self.wrapper == "ResidualFeedbackWrapper":
             from agents.baselines import FeedbackHeuristic
 
