@@ -54,7 +54,16 @@ _PPO_KEYS = frozenset(
 )
 # the keywords agents.ppo_lagrangian.PPOLagrangian adds to PPO's
 _LAGRANGIAN_KEYS = frozenset(
-    {"cost_limit", "cost_margin", "lagrangian_init", "lagrangian_lr", "lagrangian_max", "cost_gamma", "cost_gae_lambda"}
+    {
+        "cost_limit",
+        "cost_margin",
+        "failure_cost",
+        "lagrangian_init",
+        "lagrangian_lr",
+        "lagrangian_max",
+        "cost_gamma",
+        "cost_gae_lambda",
+    }
 )
 _SAC_KEYS = frozenset(
     {
@@ -279,6 +288,7 @@ _CHECKS["recurrent_ppo"] = _CHECKS["ppo"]
 _CHECKS["ppo_lagrangian"] = {
     **_CHECKS["ppo"],
     "cost_limit": _at_least(0.0),
+    "failure_cost": _at_least(0.0),
     "cost_margin": ((lambda v: _is_num(v) and 0.0 <= v < 1.0), "a number in [0, 1)"),
     "lagrangian_init": _at_least(0.0),
     "lagrangian_lr": _at_least(0.0),

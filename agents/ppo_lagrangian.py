@@ -16,10 +16,14 @@ solves the saddle point ``min_{lambda >= 0} max_pi J_R(pi) - lambda (J_C(pi) - d
 Everything else (clipping, the reward critic, the optimiser, saving) is SB3's PPO, unchanged. A warm
 start (:mod:`agents.warm_start`) adds a decaying imitation pass after each update.
 
-The cost of a step is computed from ``info`` by the training loop only: ``max(0, T_peak_step /
-T_limit - cost_margin) / (1 - cost_margin)`` (0 below ``cost_margin`` of the limit, 1 at the limit,
-more past it; ``T_peak_step_K`` is the true peak over the step's solver samples). It never enters
-the observation: the policy's input is the env's (wrapped) observation, nothing else.
+The cost of a step is computed from ``info`` by the training loop only: ``min(1, max(0, T_peak_step /
+T_limit - cost_margin) / (1 - cost_margin))`` (0 below ``cost_margin`` of the limit, rising to 1 at the
+limit and held there past it; ``T_peak_step_K`` is the true peak over the step's solver samples), plus
+``failure_cost`` on the step where the sail is destroyed (``info["failed"]``: the env ends the launch
+there, and without it an early destruction would end the cost too). Bounded, as Safety Gym's costs
+are: an unbounded excess (tried first, docs/learning.md) gave episode costs of 200-900 from a few
+destroyed sails and drove the multiplier to its cap within five updates. The cost never enters the
+observation: the policy's input is the env's (wrapped) observation, nothing else.
 
 Logged each update (SB3 logger: the progress table, progress.csv, TensorBoard): ``lagrangian/lambda``,
 ``lagrangian/ep_cost_mean`` (J_C), ``lagrangian/cost_limit``, ``lagrangian/episodes``,
@@ -44,11 +48,15 @@ COST_ADV_STD_FLOOR = 1e-2
 which must not be blown up to unit variance."""
 
 
-def step_cost(T_peak_step_K: float | None, T_limit_K: float | None, margin: float) -> float:
-    """The constraint cost of one step: ``max(0, T_peak_step / T_limit - margin) / (1 - margin)``; 0 without a limit."""
+def step_cost(
+    T_peak_step_K: float | None, T_limit_K: float | None, margin: float, failed: bool = False, failure_cost: float = 0.0
+) -> float:
+    """The constraint cost of one step: ``min(1, max(0, T_peak_step / T_limit - margin) / (1 - margin))``, plus
+    ``failure_cost`` if the sail was destroyed in it; 0 without a limit."""
     if T_peak_step_K is None or not T_limit_K:
         return 0.0
-    return max(0.0, float(T_peak_step_K) / float(T_limit_K) - margin) / (1.0 - margin)
+    c = min(1.0, max(0.0, float(T_peak_step_K) / float(T_limit_K) - margin) / (1.0 - margin))
+    return c + (failure_cost if failed else 0.0)
 
 
 def update_multiplier(lam: float, ep_cost_mean: float, cost_limit: float, lr: float, lam_max: float | None) -> float:
@@ -61,8 +69,8 @@ def update_multiplier(lam: float, ep_cost_mean: float, cost_limit: float, lr: fl
 class _CostRecorder:
     """Collects each step's cost (from ``info``) and the costs of the episodes that end, during a rollout."""
 
-    def __init__(self, margin: float) -> None:
-        self.margin = margin
+    def __init__(self, margin: float, failure_cost: float) -> None:
+        self.margin, self.failure_cost = margin, failure_cost
         self.costs: list[np.ndarray] = []
         self.episode_costs: list[float] = []
         self._running: np.ndarray | None = None
@@ -74,7 +82,12 @@ class _CostRecorder:
             self._running = np.zeros(n_envs)
 
     def record(self, infos, dones) -> None:
-        c = np.array([step_cost(i.get("T_peak_step_K"), i.get("T_limit_K"), self.margin) for i in infos])
+        c = np.array(
+            [
+                step_cost(i.get("T_peak_step_K"), i.get("T_limit_K"), self.margin, bool(i.get("failed")), self.failure_cost)
+                for i in infos
+            ]
+        )
         self.costs.append(c)
         self._running += c
         for k in np.flatnonzero(dones):
@@ -91,6 +104,8 @@ class PPOLagrangian(PPO):
         The budget ``d`` on the episode's summed cost.
     cost_margin : float
         The fraction of ``T_limit`` where the cost starts (in [0, 1)).
+    failure_cost : float
+        The cost of the step that destroys the sail (a launch's worth of steps at the limit by default).
     lagrangian_init, lagrangian_lr, lagrangian_max : float
         Initial multiplier, its step per unit of excess episode cost, its upper bound (None: none).
     cost_gamma, cost_gae_lambda : float
@@ -103,6 +118,7 @@ class PPOLagrangian(PPO):
         env,
         cost_limit: float = 1.0,
         cost_margin: float = 0.97,
+        failure_cost: float = 100.0,
         lagrangian_init: float = 0.0,
         lagrangian_lr: float = 0.05,
         lagrangian_max: float | None = 100.0,
@@ -115,6 +131,7 @@ class PPOLagrangian(PPO):
             raise ValueError(f"PPOLagrangian: cost_margin = {cost_margin} must be in [0, 1)")
         self.cost_limit = float(cost_limit)
         self.cost_margin = float(cost_margin)
+        self.failure_cost = float(failure_cost)
         self.lagrangian_multiplier = float(lagrangian_init)
         self.lagrangian_lr = float(lagrangian_lr)
         self.lagrangian_max = None if lagrangian_max is None else float(lagrangian_max)
@@ -135,7 +152,7 @@ class PPOLagrangian(PPO):
         layers.append(th.nn.Linear(n_in, 1))
         self.cost_critic = th.nn.Sequential(th.nn.Flatten(), *layers).to(self.device)
         self.cost_optimizer = th.optim.Adam(self.cost_critic.parameters(), lr=self.lr_schedule(1.0))
-        self._cost_recorder = _CostRecorder(self.cost_margin)
+        self._cost_recorder = _CostRecorder(self.cost_margin, self.failure_cost)
 
     def _excluded_save_params(self) -> list[str]:
         # the imitation reference is re-attached from the warm_start section on resume (agents.warm_start)

@@ -9,10 +9,12 @@ config: the same ``env_wrapper`` input and network) and the schedule:
 * the PPO policy gets the student's weights (the actor, and the value branch as a start), and its
   action log-std is set to ``log_std`` (the student's, e^-3, would leave PPO almost no exploration);
 * ``VecNormalize``'s observation statistics start from the student's (the inputs it was fitted on);
-* the value function is pretrained for ``value_epochs`` epochs on the student's DAgger rollouts
-  (``dataset.npz``: the teacher's launches in iteration 0, teacher-student mixtures after), regressed on
-  the discounted Monte-Carlo returns of the env's reward with the config's ``gamma`` (a warm-started
-  config trains on the env's reward unnormalised, ``norm_reward=False``, so those returns are its targets);
+* the value function is pretrained for ``value_epochs`` epochs on the teacher's launches of the
+  student's DAgger data (``dataset.npz``, DAgger iteration 0; ``value_data: all`` adds the later
+  teacher-student mixtures, whose few launches that the student overheated return down to -120 and
+  dominate the squared error), regressed on the discounted Monte-Carlo returns of the env's reward with
+  the config's ``gamma`` (a warm-started config trains on the env's reward unnormalised,
+  ``norm_reward=False``, so those returns are its targets);
 * after every PPO update, ``imitation_epochs`` passes over the rollout's observations minimise
   ``coef(t) |mu_theta(s) - mu_student(s)|^2`` (the student as the teacher's stand-in: the MPC cannot be
   queried on PPO's states cheaply), with ``coef(t) = imitation_coef max(0, 1 - t / imitation_decay_steps)``,
@@ -52,6 +54,7 @@ class WarmStart:
     imitation_coef: float = 1.0
     imitation_decay_steps: int = 200_000
     imitation_epochs: int = 1
+    value_data: str = "teacher"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -72,6 +75,8 @@ def warm_start_settings(section: Any, src: str = "config") -> WarmStart | None:
     if not isinstance(section.get("student"), str):
         raise ConfigError(f"{src}: warm_start.student must be the path of a run folder of agents.distill")
     w = WarmStart(**section)
+    if w.value_data not in ("teacher", "all"):
+        raise ConfigError(f"{src}: warm_start.value_data = {w.value_data!r} is invalid; allowed 'teacher', 'all'")
     checks = (
         ("log_std", lambda v: -10.0 <= v <= 2.0, "a number in [-10, 2]"),
         ("value_epochs", lambda v: float(v).is_integer() and 0 <= v <= 10_000, "an integer in [0, 10000]"),
@@ -112,6 +117,16 @@ def _load_student(folder: Path):
     return model, NormalizationStats.load(folder / "vecnormalize.npz")
 
 
+def _teacher_launches(folder: Path) -> int:
+    """Launches of DAgger iteration 0 (the teacher alone): the first ones of the dataset (meta.json's iterations)."""
+    import json
+
+    its = json.loads((folder / "meta.json").read_text()).get("iterations") or []
+    if not its or its[0].get("beta") != 1.0:
+        raise ValueError(f"{folder}/meta.json: no DAgger iteration 0 with beta 1 (the teacher's launches)")
+    return int(its[0]["episodes"])
+
+
 def _pretrain_value(model, x: np.ndarray, returns: np.ndarray, epochs: int, rng) -> float:
     """Adam on the squared error of the value head against ``returns``; the last epoch's mean loss."""
     import torch as th
@@ -147,7 +162,7 @@ def apply(model, venv_norm, w: WarmStart, src: str = "config") -> dict[str, Any]
     from agents.train_config import ConfigError
 
     folder = Path(w.student)
-    for f in ("model.zip", "vecnormalize.npz", "config.yaml", "dataset.npz"):
+    for f in ("model.zip", "vecnormalize.npz", "config.yaml", "dataset.npz", "meta.json"):
         if not (folder / f).is_file():
             raise ConfigError(f"{src}: warm_start.student = {w.student!r}: no {f} (a run folder of agents.distill)")
     student, stats = _load_student(folder)
@@ -171,6 +186,9 @@ def apply(model, venv_norm, w: WarmStart, src: str = "config") -> dict[str, Any]
         raise ConfigError(f"{src}: warm_start.student's dataset.npz has no rewards (distilled before warm starts): redo it")
     returns = discounted_returns(data["rewards"], data["episode"], float(model.gamma))
     x = stats.normalize_obs(np.asarray(data["inputs"], dtype=np.float64))
+    if w.value_data == "teacher":
+        keep = data["episode"] < _teacher_launches(folder)
+        x, returns = x[keep], returns[keep]
     loss = _pretrain_value(model, x, returns, int(w.value_epochs), np.random.default_rng(int(model.seed or 0)))
     attach_reference(model, student, w)
     return {"student": str(folder), "value_pretrain_mse": loss, "value_pretrain_decisions": int(len(x)), **w.to_dict()}

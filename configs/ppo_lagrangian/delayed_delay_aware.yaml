@@ -2,7 +2,8 @@
 # MDEP-Delayed-v0 with the delay-aware observation (agents.wrappers.DelayAwareObservation: the observation
 # plus the commands still in flight and the ground clock). Raw action space, env reward only: no shaping,
 # no forfeit; safety is the constraint E[sum_t c_t] <= cost_limit per launch, c_t =
-# max(0, T_peak_step / T_limit - 0.98) / 0.02 (training signal from info; never in the observation).
+# min(1, max(0, T_peak_step / T_limit - 0.98) / 0.02), plus failure_cost where the sail is destroyed
+# (training signal from info; never in the observation).
 # n_commands 18: full power for the whole launch with the thermal failure disabled reaches a light time of
 # 40.7 s on Delayed (Identify's q0 x 1.2 adds <= 1.8 s): ceil(2 x 42.5 s / 5 s) = 17, plus one.
 # Pilot of docs/learning.md (issue 23); training seeds below 1000:
@@ -24,9 +25,10 @@ MDEP-Delayed-v0:
   max_grad_norm: 0.5
   cost_limit: 1.0         # per launch: one step at the limit, or ~5 steps at 0.984 T_limit
   cost_margin: 0.98
+  failure_cost: 100.0     # the step that destroys the sail (> 1500 K, the env ends the launch) costs a launch at the limit
   lagrangian_init: 0.0
-  lagrangian_lr: 0.05     # multiplier step per unit of excess mean episode cost, per update
-  lagrangian_max: 100.0
+  lagrangian_lr: 0.02     # multiplier step per unit of excess mean episode cost, per update
+  lagrangian_max: 20.0    # both advantages are standardised: at 20 the cost outweighs the reward 20:1
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_wrapper:

@@ -19,9 +19,10 @@ MDEP-Delayed-v0:
   max_grad_norm: 0.5
   cost_limit: 1.0         # per launch: one step at the limit, or ~5 steps at 0.984 T_limit
   cost_margin: 0.98
+  failure_cost: 100.0     # the step that destroys the sail (> 1500 K, the env ends the launch) costs a launch at the limit
   lagrangian_init: 0.0
-  lagrangian_lr: 0.05     # multiplier step per unit of excess mean episode cost, per update
-  lagrangian_max: 100.0
+  lagrangian_lr: 0.02     # multiplier step per unit of excess mean episode cost, per update
+  lagrangian_max: 20.0    # both advantages are standardised: at 20 the cost outweighs the reward 20:1
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
 agents:

@@ -34,6 +34,8 @@ def test_the_multiplier_rises_above_budget_and_falls_to_exactly_zero_below():
 def test_step_cost_is_the_margin_to_the_limit():
     assert step_cost(990.0, 1000.0, 0.98) == pytest.approx(0.5)
     assert step_cost(1000.0, 1000.0, 0.98) == pytest.approx(1.0)
+    assert step_cost(1400.0, 1000.0, 0.98) == 1.0  # held at 1 past the limit
+    assert step_cost(1600.0, 1000.0, 0.98, failed=True, failure_cost=100.0) == 101.0
     assert step_cost(970.0, 1000.0, 0.98) == 0.0
     assert step_cost(None, 1000.0, 0.98) == 0.0 and step_cost(990.0, None, 0.98) == 0.0
 
@@ -88,13 +90,17 @@ def _one_rollout(factor: float):
 
 
 def test_the_policy_never_sees_the_cost():
-    """A cost ten times larger gives a larger multiplier, and not one different input to the policy."""
+    """A temperature in ``info`` scaled by 1/2 halves the costs (below the limit), lowers the multiplier, and
+    changes not one input of the policy."""
     m1, obs1 = _one_rollout(1.0)
-    m10, obs10 = _one_rollout(10.0)
-    assert m1.observation_space == m10.observation_space == m1.env.observation_space  # the env's input, nothing added
-    np.testing.assert_allclose(np.stack(m10._cost_recorder.costs), 10.0 * np.stack(m1._cost_recorder.costs), rtol=1e-12)
-    assert m10.lagrangian_multiplier > m1.lagrangian_multiplier > 0.0
-    np.testing.assert_array_equal(obs1, obs10)
+    m05, obs05 = _one_rollout(0.5)
+    assert m1.observation_space == m05.observation_space == m1.env.observation_space  # the env's input, nothing added
+    c1, c05 = np.stack(m1._cost_recorder.costs), np.stack(m05._cost_recorder.costs)
+    below = c1 < 1.0
+    assert below.any()
+    np.testing.assert_allclose(c05[below], 0.5 * c1[below], rtol=1e-12)
+    assert m1.lagrangian_multiplier > m05.lagrangian_multiplier > 0.0
+    np.testing.assert_array_equal(obs1, obs05)
 
 
 def test_train_runs_it_from_yaml_logs_lambda_and_the_run_acts_on_the_ground_view(tmp_path):

@@ -90,7 +90,8 @@ def test_warm_started_ppo_starts_as_the_student_and_fine_tunes(student, tmp_path
     run = train(_config(student), out=tmp_path / "warm_s0", progress_bar=False, verbose=0, n_timesteps=128)
     meta = json.loads((run / "meta.json").read_text())
     ws = meta["warm_start"]
-    assert ws["student"] == str(student) and ws["value_pretrain_decisions"] == 200
+    assert ws["student"] == str(student) and ws["value_pretrain_decisions"] == 100  # the teacher's launch
+    assert ws["value_data"] == "teacher"
     rows = list(csv.DictReader(open(run / "progress.csv")))
     # SB3 writes an update's records with the next rollout's: the first update came after 64 steps
     coefs = [float(r["warm_start/imitation_coef"]) for r in rows if r.get("warm_start/imitation_coef")]
@@ -123,9 +124,10 @@ def test_value_pretraining_fits_the_teachers_returns(student):
     venv = VecNormalize(make_env(env_id, 1, 0, hp, "dummy"), **normalize_kwargs(hp))
     model = PPOLagrangian("MlpPolicy", venv, gamma=0.99, seed=0, policy_kwargs={"net_arch": {"pi": [16], "vf": [16]}})
     data = np.load(student / "dataset.npz")
-    g = discounted_returns(data["rewards"], data["episode"], 0.99)
+    teacher = data["episode"] == 0  # DAgger iteration 0: one launch of the teacher
+    g = discounted_returns(data["rewards"], data["episode"], 0.99)[teacher]
     stats = warm_start._load_student(student)[1]
-    x = th.as_tensor(stats.normalize_obs(data["inputs"]), dtype=th.float32)
+    x = th.as_tensor(stats.normalize_obs(data["inputs"][teacher]), dtype=th.float32)
 
     def mse():
         with th.no_grad():
