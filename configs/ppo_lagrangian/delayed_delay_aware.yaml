@@ -8,7 +8,7 @@
 # 40.7 s on Delayed (Identify's q0 x 1.2 adds <= 1.8 s): ceil(2 x 42.5 s / 5 s) = 17, plus one.
 # Pilot of docs/learning.md (issue 23); training seeds below 1000:
 #   python -m agents.train --config configs/ppo_lagrangian/delayed_delay_aware.yaml --seed 0 \
-#       --out /work/runs/ppo/lag_da_s0 --n-timesteps 300000 --no-progress --tensorboard
+#       --out runs/lag_da_s0 --n-timesteps 300000 --no-progress --tensorboard
 MDEP-Delayed-v0:
   n_envs: 8
   n_timesteps: !!float 2e6

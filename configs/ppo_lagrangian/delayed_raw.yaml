@@ -2,7 +2,7 @@
 # but on the raw observation (the env's 20 entries, the last action among them): the observation arm of the
 # pilot of docs/learning.md (issue 23).
 #   python -m agents.train --config configs/ppo_lagrangian/delayed_raw.yaml --seed 0 \
-#       --out /work/runs/ppo/lag_raw_s0 --n-timesteps 300000 --no-progress --tensorboard
+#       --out runs/lag_raw_s0 --n-timesteps 300000 --no-progress --tensorboard
 MDEP-Delayed-v0:
   n_envs: 8
   n_timesteps: !!float 2e6

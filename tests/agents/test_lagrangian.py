@@ -140,3 +140,22 @@ def test_train_runs_it_from_yaml_logs_lambda_and_the_run_acts_on_the_ground_view
         obs, _, te, tr, _ = wrapped.step(a_run)
         if te or tr:
             break
+
+
+@pytest.mark.parametrize("name", ["delayed_raw", "delayed_frame_stack", "delayed_delay_aware", "delayed_warm_start"])
+def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
+    from pathlib import Path
+
+    import yaml
+
+    from agents.train_config import load_config, load_warm_start
+
+    root = Path(__file__).resolve().parents[2] / "configs" / "ppo_lagrangian"
+    env_id, hp, agent = load_config(root / f"{name}.yaml")
+    assert env_id == TASK and agent["algo"] == "ppo_lagrangian"
+    assert (load_warm_start(root / f"{name}.yaml", "ppo_lagrangian") is not None) == (name == "delayed_warm_start")
+    base = yaml.safe_load((root / "delayed_delay_aware.yaml").read_text())[TASK]
+    mine = yaml.safe_load((root / f"{name}.yaml").read_text())[TASK]
+    differ = {k for k in base.keys() | mine.keys() if base.get(k) != mine.get(k)}
+    allowed = {"delayed_raw": {"env_wrapper"}, "delayed_frame_stack": {"env_wrapper"}, "delayed_warm_start": {"normalize"}}
+    assert differ <= allowed.get(name, set())
