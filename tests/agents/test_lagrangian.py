@@ -142,7 +142,9 @@ def test_train_runs_it_from_yaml_logs_lambda_and_the_run_acts_on_the_ground_view
             break
 
 
-@pytest.mark.parametrize("name", ["delayed_raw", "delayed_frame_stack", "delayed_delay_aware", "delayed_warm_start"])
+@pytest.mark.parametrize(
+    "name", ["delayed_raw", "delayed_frame_stack", "delayed_delay_aware", "delayed_delay_aware_lambda5", "delayed_warm_start"]
+)
 def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
     from pathlib import Path
 
@@ -157,5 +159,10 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
     base = yaml.safe_load((root / "delayed_delay_aware.yaml").read_text())[TASK]
     mine = yaml.safe_load((root / f"{name}.yaml").read_text())[TASK]
     differ = {k for k in base.keys() | mine.keys() if base.get(k) != mine.get(k)}
-    allowed = {"delayed_raw": {"env_wrapper"}, "delayed_frame_stack": {"env_wrapper"}, "delayed_warm_start": {"normalize"}}
+    allowed = {
+        "delayed_raw": {"env_wrapper"},
+        "delayed_frame_stack": {"env_wrapper"},
+        "delayed_delay_aware_lambda5": {"lagrangian_lr", "lagrangian_max"},
+        "delayed_warm_start": {"normalize"},
+    }
     assert differ <= allowed.get(name, set())
