@@ -142,9 +142,10 @@ def test_train_runs_it_from_yaml_logs_lambda_and_the_run_acts_on_the_ground_view
             break
 
 
-@pytest.mark.parametrize(
-    "name", ["delayed_raw", "delayed_frame_stack", "delayed_delay_aware", "delayed_delay_aware_lambda5", "delayed_warm_start"]
-)
+CONFIGS = ["delayed_raw", "delayed_frame_stack", "delayed_delay_aware", "delayed_delay_aware_lambda5", "delayed_warm_start"]
+
+
+@pytest.mark.parametrize("name", CONFIGS)
 def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
     from pathlib import Path
 
