@@ -7,7 +7,9 @@ run folder of :mod:`agents.distill` (a DAgger student of e.g. the MPC, on the sa
 config: the same ``env_wrapper`` input and network) and the schedule:
 
 * the PPO policy gets the student's weights (the actor, and the value branch as a start), and its
-  action log-std is set to ``log_std`` (the student's, e^-3, would leave PPO almost no exploration);
+  action log-std is set to ``log_std`` (one number, or one per action entry; the student's, e^-3,
+  would leave PPO almost no exploration, and e^-2 on the cut-off, which the student holds 4 % above
+  the Doppler threshold, destroyed most stochastic launches of the first pilot, docs/learning.md);
 * ``VecNormalize``'s observation statistics start from the student's (the inputs it was fitted on);
 * the value function is pretrained for ``value_epochs`` epochs on the teacher's launches of the
   student's DAgger data (``dataset.npz``, DAgger iteration 0; ``value_data: all`` adds the later
@@ -49,7 +51,7 @@ class WarmStart:
     """The ``warm_start`` section of a training config (see the module docstring)."""
 
     student: str
-    log_std: float = -2.0
+    log_std: float | list[float] = -2.0
     value_epochs: int = 20
     imitation_coef: float = 1.0
     imitation_decay_steps: int = 200_000
@@ -77,8 +79,12 @@ def warm_start_settings(section: Any, src: str = "config") -> WarmStart | None:
     w = WarmStart(**section)
     if w.value_data not in ("teacher", "all"):
         raise ConfigError(f"{src}: warm_start.value_data = {w.value_data!r} is invalid; allowed 'teacher', 'all'")
+    stds = w.log_std if isinstance(w.log_std, list) else [w.log_std]
+    if not stds or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not -10.0 <= v <= 2.0 for v in stds):
+        raise ConfigError(
+            f"{src}: warm_start.log_std = {w.log_std!r} is invalid; allowed a number in [-10, 2] or a list of them"
+        )
     checks = (
-        ("log_std", lambda v: -10.0 <= v <= 2.0, "a number in [-10, 2]"),
         ("value_epochs", lambda v: float(v).is_integer() and 0 <= v <= 10_000, "an integer in [0, 10000]"),
         ("imitation_coef", lambda v: v >= 0.0, "a number >= 0"),
         ("imitation_decay_steps", lambda v: float(v).is_integer() and v >= 1, "an integer >= 1"),
@@ -175,8 +181,12 @@ def apply(model, venv_norm, w: WarmStart, src: str = "config") -> dict[str, Any]
         model.policy.load_state_dict(student.policy.state_dict())
     except RuntimeError as exc:
         raise ConfigError(f"{src}: warm_start.student's network differs from policy_kwargs: {str(exc)[:200]}") from None
+    n_act = int(model.policy.log_std.numel())
+    stds = w.log_std if isinstance(w.log_std, list) else [w.log_std] * n_act
+    if len(stds) != n_act:
+        raise ConfigError(f"{src}: warm_start.log_std has {len(stds)} entries; the action has {n_act}")
     with th.no_grad():
-        model.policy.log_std.fill_(float(w.log_std))
+        model.policy.log_std.copy_(th.as_tensor([float(v) for v in stds], dtype=model.policy.log_std.dtype))
     if venv_norm is not None:
         venv_norm.obs_rms.mean = np.asarray(stats.obs_mean, dtype=np.float64).copy()
         venv_norm.obs_rms.var = np.asarray(stats.obs_var, dtype=np.float64).copy()

@@ -142,7 +142,14 @@ def test_train_runs_it_from_yaml_logs_lambda_and_the_run_acts_on_the_ground_view
             break
 
 
-CONFIGS = ["delayed_raw", "delayed_frame_stack", "delayed_delay_aware", "delayed_delay_aware_lambda5", "delayed_warm_start"]
+CONFIGS = [
+    "delayed_raw",
+    "delayed_frame_stack",
+    "delayed_delay_aware",
+    "delayed_delay_aware_lambda5",
+    "delayed_warm_start",
+    "delayed_warm_start_quiet_cutoff",
+]
 
 
 @pytest.mark.parametrize("name", CONFIGS)
@@ -156,7 +163,7 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
     root = Path(__file__).resolve().parents[2] / "configs" / "ppo_lagrangian"
     env_id, hp, agent = load_config(root / f"{name}.yaml")
     assert env_id == TASK and agent["algo"] == "ppo_lagrangian"
-    assert (load_warm_start(root / f"{name}.yaml", "ppo_lagrangian") is not None) == (name == "delayed_warm_start")
+    assert (load_warm_start(root / f"{name}.yaml", "ppo_lagrangian") is not None) == name.startswith("delayed_warm_start")
     base = yaml.safe_load((root / "delayed_delay_aware.yaml").read_text())[TASK]
     mine = yaml.safe_load((root / f"{name}.yaml").read_text())[TASK]
     differ = {k for k in base.keys() | mine.keys() if base.get(k) != mine.get(k)}
@@ -165,5 +172,6 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
         "delayed_frame_stack": {"env_wrapper"},
         "delayed_delay_aware_lambda5": {"lagrangian_lr", "lagrangian_max"},
         "delayed_warm_start": {"normalize"},
+        "delayed_warm_start_quiet_cutoff": {"normalize", "lagrangian_lr", "lagrangian_max"},
     }
     assert differ <= allowed.get(name, set())

@@ -72,6 +72,9 @@ def test_bad_sections_are_one_line_errors():
         warm_start_settings({"student": "x", "kl": 1})
     with pytest.raises(ConfigError, match="warm_start.imitation_coef = -1"):
         warm_start_settings({"student": "x", "imitation_coef": -1})
+    with pytest.raises(ConfigError, match="warm_start.log_std"):
+        warm_start_settings({"student": "x", "log_std": [-2.0, 5.0]})
+    assert warm_start_settings({"student": "x", "log_std": [-2.0, -5.0, -5.0]}).log_std == [-2.0, -5.0, -5.0]
     with pytest.raises(ConfigError, match="warm_start.student"):
         warm_start_settings({"value_epochs": 3})
 
