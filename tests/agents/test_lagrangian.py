@@ -149,6 +149,7 @@ CONFIGS = [
     "delayed_delay_aware_lambda5",
     "delayed_warm_start",
     "delayed_warm_start_quiet_cutoff",
+    "delayed_warm_start_no_constraint",
 ]
 
 
@@ -173,5 +174,6 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
         "delayed_delay_aware_lambda5": {"lagrangian_lr", "lagrangian_max"},
         "delayed_warm_start": {"normalize"},
         "delayed_warm_start_quiet_cutoff": {"normalize", "lagrangian_lr", "lagrangian_max"},
+        "delayed_warm_start_no_constraint": {"normalize", "lagrangian_lr", "lagrangian_max"},
     }
     assert differ <= allowed.get(name, set())
