@@ -101,27 +101,28 @@ def test_the_wrapper_never_reads_info_and_equals_the_history_fed_by_hand():
 
 
 def test_a_command_flagged_in_flight_has_not_reached_the_observation():
-    """Two launches that differ from decision j on: while the builder counts command j in flight, the
+    """Launches that differ from decision j on: while the builder counts command j in flight, the
     observations agree bit for bit (but for the last action); from the first decision it counts it
-    landed, they differ (the beam power at the sail, entry 7, changes the moment it lands)."""
-    j = 6
-    a = np.tile(np.array([[0.2, 0.0, 0.0]], np.float32), (40, 1))
-    b = a.copy()
-    b[j:, 0] = 1.0
+    landed, they differ (the beam power at the sail, entry 7, changes the moment it lands). Several j,
+    so that the light time's boundary falls at different places between decisions."""
     env = gym.make("MDEP-Delayed-v0")
-    oa, ob = _launch(env, a), _launch(env, b)
-    h = InFlightCommands(18, NA)
+    a = np.tile(np.array([[0.2, 0.0, 0.0]], np.float32), (60, 1))
+    oa = _launch(env, a)
     n_landed = 0
-    for k in range(min(len(oa), len(ob))):
-        o = oa[k]
-        h.push(o)
-        flying_j = k > j and len(h.in_flight(o)) >= k - j  # command j is among the in-flight ones
-        same = np.array_equal(oa[k][:-NA], ob[k][:-NA])
-        if flying_j or k <= j:
-            assert same, f"decision {k}: command {j} flagged in flight but already seen"
-        else:
-            assert not same, f"decision {k}: command {j} counted landed but not seen yet"
-            n_landed += 1
-        if k < len(a):
-            h.sent(a[k])
-    assert n_landed > 10
+    for j in range(2, 40, 3):
+        b = a.copy()
+        b[j:, 0] = 1.0
+        ob = _launch(env, b)
+        h = InFlightCommands(18, NA)
+        for k in range(min(len(oa), len(ob))):
+            h.push(oa[k])
+            flying_j = k > j and len(h.in_flight(oa[k])) >= k - j  # command j is among the in-flight ones
+            same = np.array_equal(oa[k][:-NA], ob[k][:-NA])
+            if flying_j or k <= j:
+                assert same, f"decision {k}: command {j} flagged in flight but already seen"
+            else:
+                assert not same, f"decision {k}: command {j} counted landed but not seen yet"
+                n_landed += 1
+            if k < len(a):
+                h.sent(a[k])
+    assert n_landed > 100
