@@ -73,6 +73,7 @@ from agents.train_config import (
     algo_kwargs,
     env_kwargs,
     load_config,
+    load_warm_start,
     make_wrapper,
     normalize_kwargs,
     ppo_kwargs,
@@ -103,6 +104,7 @@ USER_ERRORS = (
 EXIT_CODES = {"SIGINT": 130, "SIGTERM": 143}  # the shell's 128 + signal number
 PROGRESS_MODES = ("auto", "bar", "lines", "none")
 REPLAY_FILE = "replay_buffer.npz"
+SELECTION_SEED_0 = 1_000  # first selection seed (held-out evaluation seeds start at 10,000)
 
 
 def make_env(
@@ -321,6 +323,7 @@ def train(
     n_envs = int(hp["n_envs"])
     nk = normalize_kwargs(hp)
     spec = ALGORITHMS[agent["algo"]]
+    warm = load_warm_start(config, spec.name)
     kw = algo_kwargs(hp, spec.name)
     policy = hp.get("policy", spec.policies[0])
     try:
@@ -375,8 +378,9 @@ def train(
             env_id, n_envs, seed, hp, agent["vec_env"], monitor_file=run_dir / "monitor" / "vec", append_monitor=append
         )
         eval_id = agent["eval_env"] or env_id
-        # SB3 syncs VecNormalize statistics layer by layer: the eval env has the same layers (VecMonitor)
-        eval_env = make_env(eval_id, 1, seed + 10_000, hp, "dummy")
+        # SB3 syncs VecNormalize statistics layer by layer: the eval env has the same layers (VecMonitor).
+        # Seeded in the selection range (1,000 up): training-time evaluations never see held-out launches.
+        eval_env = make_env(eval_id, 1, SELECTION_SEED_0 + seed, hp, "dummy")
         if nk is not None:
             if ckpt is not None:
                 venv = NormalizationStats.load(stats_path).wrap(venv, training=True)
@@ -399,10 +403,20 @@ def train(
         else:
             model = spec.cls()(policy, venv, seed=seed, device=agent["device"], verbose=min(verbose, 1), **kw)
             done = 0
+        warm_meta = None
+        if warm is not None:
+            from agents import warm_start
+
+            if ckpt is None:
+                warm_meta = warm_start.apply(model, venv if nk is not None else None, warm, str(config))
+            else:
+                warm_start.reattach(model, warm)
         model.set_logger(_make_logger(run_dir, verbose, tensorboard, append))
 
         used = {env_id: copy.deepcopy(hp), "agents": dict(agent)}
         used["agents"]["resumed_from"] = str(ckpt) if ckpt else None
+        if warm is not None:
+            used["warm_start"] = warm.to_dict()
         write_text_atomic(run_dir / "config.yaml", yaml.safe_dump(used, sort_keys=False))
 
         stopper = SignalStop()
@@ -454,6 +468,8 @@ def train(
             resumed_from=str(ckpt) if ckpt else None,
             segments=[*old_meta.get("segments", []), segment],
         )
+        if warm_meta is not None:
+            meta["warm_start"] = warm_meta
         write_json_atomic(run_dir / "meta.json", meta)
         learning = True
 
