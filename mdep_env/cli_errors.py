@@ -22,8 +22,8 @@ import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from mdep_env.core.errors import ScenarioError
 from mdep_env.safe_io import UnsafeInputError, write_text_atomic
-from mdep_env.scenario import ScenarioError
 from mdep_env.yaml_input import YAMLInputError
 
 __all__ = ["ArgumentParser", "UsageError", "bounded_float", "bounded_int", "log_internal_failure", "run_command"]

@@ -37,11 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
+from mdep_env.core.constants import C_M_S
+from mdep_env.core.mirrors import TabulatedMirror
 from mdep_env.physics import closed_form as cf
 from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror, simulate
-from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import beam_radius_m, capture_gaussian, f_kulkarni, f_optimal
-from mdep_env.physics.mirrors import TabulatedMirror
 from mdep_env.scenario import Scenario, load_scenario
 
 __all__ = [
@@ -853,7 +853,7 @@ def _scaled_sail(s: Scenario, factor: float) -> TabulatedMirror | None:
     m = sail_mirror(s)
     k = m.kernel()
     if k.kind == 0:  # constant
-        from mdep_env.physics.mirrors import ConstantMirror
+        from mdep_env.core.mirrors import ConstantMirror
 
         return ConstantMirror(float(k.params[0]) * factor, float(k.params[1]))
     n = int(k.params[2])

@@ -17,48 +17,18 @@ import copy
 import importlib
 import math
 import re
-import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from mdep_env.config_dir import config_dir
-from mdep_env.physics.constants import C_M_S
+from mdep_env.core.constants import C_M_S
+from mdep_env.core.errors import ScenarioError, short_repr  # part of this module's API too (re-exported)
 from mdep_env.yaml_input import MAX_VALUE_CHARS, YAMLInputError, is_small, key_lines, load_yaml_file, load_yaml_text
 
 CONFIG_DIR = config_dir()
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
-
-
-class ScenarioError(ValueError):
-    """A scenario field is missing, of the wrong type, or out of range (the message is one line)."""
-
-
-_REPR = reprlib.Repr()
-_REPR.maxlevel = 2
-_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 4
-_REPR.maxstring = _REPR.maxother = 60
-_REPR.maxlong = 40
-
-
-def short_repr(value: Any, limit: int = 80) -> str:
-    """``repr(value)`` cut to at most ``limit`` characters, at a cost bounded whatever the value.
-
-    Every error message that shows a user's value uses this: a plain ``repr`` of a
-    shared-alias YAML structure or of a huge string would take unbounded time and memory.
-    """
-    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 128:
-        text = f"<integer of {value.bit_length()} bits>"
-    elif isinstance(value, float | int | bool | type(None)):
-        text = repr(value)
-    else:
-        try:
-            text = _REPR.repr(value)
-        except Exception:  # noqa: BLE001 - a value whose repr fails is still named
-            text = f"<{type(value).__name__}>"
-    text = " ".join(text.split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @dataclass(frozen=True)

@@ -27,8 +27,6 @@ from agents.common import EpisodeRecord, finish_record
 
 __all__ = ["GroundPolicy", "GroundSetup", "GroundView", "run_ground_episode", "setup_of"]
 
-C_M_S = 299_792_458.0
-
 
 @dataclass(frozen=True)
 class GroundSetup:

@@ -30,6 +30,7 @@ import numpy as np
 from agents.controllers.ground import GroundPolicy, GroundView
 from agents.controllers.thermostat import T_BG_K, _CutoffTracker
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
+from mdep_env.core.constants import C_M_S
 
 __all__ = ["MPC", "BlindSafeExactMPC", "ExactModelMPC", "fork", "tune", "tuned"]
 
@@ -91,7 +92,7 @@ class MPC(GroundPolicy):
 
         st = self.setup
         over = {}
-        q0 = view.light_time_seen_s * 299_792_458.0
+        q0 = view.light_time_seen_s * C_M_S
         if abs(q0 / st.scenario.launch.q0_m - 1.0) > 1e-6:
             over["launch.q0_m"] = q0
         env = MDEPEnv(st.scenario, overrides=over or None, info_ledger="none")

@@ -17,6 +17,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from mdep_env.core.constants import C_M_S
+from mdep_env.core.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
 from mdep_env.envs.config import (
     _CONTROL_FIELD,
     ACTION_NAMES,
@@ -31,8 +33,6 @@ from mdep_env.envs.config import (
 from mdep_env.envs.observation import N_HEAD, assemble, bin_power, normalisers
 from mdep_env.physics.budget import max_reflectance
 from mdep_env.physics.cavity import Simulator, sail_mirror
-from mdep_env.physics.constants import C_M_S
-from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
 from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario, short_repr
 
 __all__ = [

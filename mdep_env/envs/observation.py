@@ -15,7 +15,7 @@ import math
 import numba
 import numpy as np
 
-from mdep_env.physics.constants import C_M_S
+from mdep_env.core.constants import C_M_S
 
 N_HEAD = 9
 """Entries before the spectrum bins: distance, beta, gamma, elapsed fraction, light time, temperature,

@@ -1,7 +1,7 @@
 """Thin-film optics: materials, transfer matrices, mirror designs.
 
 The simulator seam is :func:`load_mirror` (design name or YAML path ->
-:class:`mdep_env.physics.mirrors.TabulatedMirror` on an angular-frequency
+:class:`mdep_env.core.mirrors.TabulatedMirror` on an angular-frequency
 grid). See ``docs/optics.md``.
 """
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mdep_env.physics.constants import C_M_S
+from mdep_env.core.constants import C_M_S
 
 __all__ = [
     "IndexPiece",

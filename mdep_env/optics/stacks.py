@@ -14,7 +14,7 @@ cavity). Designs live as YAML under ``configs/mirrors/`` (``M_S1``, ``M_S2``,
 
 The seam to the cavity simulator is :func:`load_mirror`: it computes R and A
 of a design once, on a grid of angular frequencies, and returns a
-:class:`mdep_env.physics.mirrors.TabulatedMirror`, which the simulator's hot
+:class:`mdep_env.core.mirrors.TabulatedMirror`, which the simulator's hot
 loop only interpolates. Frequencies are angular, rad/s, in the mirror's rest
 frame; ``OMEGA_L_RAD_S = 2 pi c / 1064 nm``. M_DE's table is the bare
 reflectance r_DE: the simulator applies the fill factor b (model.md section 3).
@@ -40,12 +40,12 @@ import numpy as np
 import yaml
 
 from mdep_env.config_dir import config_dir
+from mdep_env.core.constants import C_M_S
+from mdep_env.core.errors import short_repr
+from mdep_env.core.mirrors import TabulatedMirror
 from mdep_env.optics.materials import get_material, indices, material_names
 from mdep_env.optics.multilayer import Spectrum, spectrum
-from mdep_env.physics.constants import C_M_S
-from mdep_env.physics.mirrors import TabulatedMirror
 from mdep_env.safe_io import write_text_atomic
-from mdep_env.scenario import short_repr
 from mdep_env.yaml_input import load_yaml_file
 
 
@@ -227,7 +227,7 @@ class StackDesign:
     def mirror(
         self, omega_min_rad_s: float, omega_max_rad_s: float, points: int = _DEFAULT_POINTS
     ) -> TabulatedMirror:
-        """Precomputed :class:`~mdep_env.physics.mirrors.TabulatedMirror` on a uniform omega grid.
+        """Precomputed :class:`~mdep_env.core.mirrors.TabulatedMirror` on a uniform omega grid.
 
         Parameters
         ----------

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mdep_env.core.constants import C_M_S
+from mdep_env.core.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
 from mdep_env.physics import closed_form as cf
-from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.kernel import LUMP_PAYS
-from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
 from mdep_env.scenario import Scenario, ScenarioError
 
 STEPS_PER_ROUND_TRIP = 3.0  # accepted steps per round trip while light is recycled (seed: 2-4)

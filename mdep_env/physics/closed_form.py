@@ -90,7 +90,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mdep_env.physics.constants import C_M_S
+from mdep_env.core.constants import C_M_S
 
 __all__ = [
     "DiffractionModel",

@@ -24,7 +24,7 @@ import math
 
 import numba
 
-from mdep_env.physics.constants import C_M_S
+from mdep_env.core.constants import C_M_S
 
 NONE = 0
 GAUSSIAN = 1

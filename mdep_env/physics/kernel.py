@@ -25,11 +25,10 @@ import math
 import numba
 import numpy as np
 
+from mdep_env.core.constants import C_M_S as C
 from mdep_env.physics.diffraction import f_down, f_up
 from mdep_env.physics.mirrors import KIND_BAND, mirror_ra
 from mdep_env.physics.thermal import temperature_from_table
-
-C = 299_792_458.0
 
 # State vector y ----------------------------------------------------------
 IQ = 0  # sail distance q, m

@@ -82,7 +82,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from mdep_env.physics.constants import C_M_S
+from mdep_env.core.constants import C_M_S
 
 C = C_M_S
 

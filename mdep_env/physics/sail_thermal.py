@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from mdep_env.physics.mirrors import Mirror, TabulatedMirror
+from mdep_env.core.mirrors import Mirror, TabulatedMirror
 from mdep_env.physics.thermal import EmissivitySpectrum, ThermalTable, seed_band_model
 from mdep_env.scenario import Scenario, ScenarioError
 

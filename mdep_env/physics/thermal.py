@@ -31,7 +31,7 @@ Layers
   "einstein", k = 1 "seed").
 * :func:`seed_band_model`, :func:`multilayer_sail_optics` - the two sail
   thermal models of issue 4, as :class:`SailThermalOptics` (a
-  :class:`~mdep_env.physics.mirrors.Mirror` for the cavity plus the emissivity
+  :class:`~mdep_env.core.mirrors.Mirror` for the cavity plus the emissivity
   spectrum for emission).
 
 See docs/thermal.md for the numbers chosen and why.
@@ -47,8 +47,8 @@ from typing import Literal
 import numba
 import numpy as np
 
-from mdep_env.physics.constants import C_M_S, HBAR_J_S, K_B_J_K
-from mdep_env.physics.mirrors import BandMirror, Mirror, TabulatedMirror
+from mdep_env.core.constants import C_M_S, HBAR_J_S, K_B_J_K
+from mdep_env.core.mirrors import BandMirror, Mirror, TabulatedMirror
 
 __all__ = [
     "T_BACKGROUND_K",
@@ -907,7 +907,7 @@ def seed_band_model(
     Returns
     -------
     SailThermalOptics
-        ``mirror`` is a :class:`~mdep_env.physics.mirrors.BandMirror`.
+        ``mirror`` is a :class:`~mdep_env.core.mirrors.BandMirror`.
     """
     if variant not in ("nominal", "low"):
         raise ValueError(f"variant = {variant!r} is not known; allowed 'nominal', 'low'")

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_float, run_command
+from mdep_env.core.mirrors import TabulatedMirror
 from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror
-from mdep_env.physics.mirrors import TabulatedMirror
 from mdep_env.scenario import load_scenario
 
 SCALE_RANGE = (0.5, 1.5)
