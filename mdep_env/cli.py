@@ -9,9 +9,10 @@ import time
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from mdep_env.scenario import load_scenario, parse_set
+    from mdep_env.envs.config import load_env_scenario
+    from mdep_env.scenario import parse_set
 
-    scenario = load_scenario(args.scenario, parse_set(args.set or []))  # a bad input fails before numba loads
+    scenario = load_env_scenario(args.scenario, parse_set(args.set or []))  # a bad input fails before numba loads
     from mdep_env.physics.cavity import Simulator
 
     thermal = None

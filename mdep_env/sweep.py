@@ -53,8 +53,9 @@ from typing import Any
 import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_int, run_command
+from mdep_env.envs.config import load_env_scenario
 from mdep_env.safe_io import UnsafeInputError, atomic_path, atomic_write, check_writable_folder, regular_file
-from mdep_env.scenario import SCENARIO_DIR, Scenario, ScenarioError, load_scenario
+from mdep_env.scenario import SCENARIO_DIR, Scenario, ScenarioError
 from mdep_env.yaml_input import YAMLInputError, load_yaml_file
 
 __all__ = [
@@ -269,7 +270,7 @@ def _build(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> Scenario:
             data["thermal"] = {**(data.get("thermal") or {}), key.split(".", 1)[1]: value}
         else:
             plain[key] = value
-    s = load_scenario(data, plain)
+    s = load_env_scenario(data, plain)  # the env's loader: a randomisation is checked against the budget too
     if "thermal" in s.extra:
         thermal_config(s)  # validates the section (names the thermal.KEY field)
     return s

@@ -1,14 +1,17 @@
-"""The import rules that already hold, read from the syntax trees (nothing of the project is imported).
+"""The import rules, read from the syntax trees (nothing of the project is imported).
 
 Every import counts: module level, inside functions, and ``"module:function"`` strings that name a
 project module (they are imports an import tool cannot see). The rules are the ones the physics
-contract rests on: the simulator knows nothing of Gymnasium or of the agents, and the simulator
-package never reaches up into the env layer.
+contract rests on: the simulator knows nothing of Gymnasium or of the agents, the simulator package
+never reaches up into the env layer, no two modules or subpackages of ``mdep_env`` import each other
+(directly or around a loop), and ``mdep_env.core`` imports nothing of the project (docs/architecture.md).
+A package's ``__init__`` run implicitly by importing one of its modules is not counted as an edge.
 """
 
 from __future__ import annotations
 
 import ast
+import graphlib
 import re
 from pathlib import Path
 
@@ -83,3 +86,56 @@ def test_graph_sees_function_level_and_string_imports() -> None:
     names = _imported(tree, "mdep_env.physics.x")
     assert {"mdep_env.envs", "mdep_env.envs.mdep", "mdep_env.envs.config"} <= names
     assert _violations({"mdep_env.physics.x": names}, "mdep_env.physics", "mdep_env.envs")
+
+
+def _module_edges(graph: dict[str, set[str]], prefix: str) -> dict[str, set[str]]:
+    """Module of ``prefix`` -> the modules of ``prefix`` it imports (a name resolved to its longest module prefix)."""
+    modules = {m for m in graph if m == prefix or m.startswith(prefix + ".")}
+
+    def resolve(name: str) -> str | None:
+        while name and name not in modules:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    return {m: {r for d in graph[m] if (r := resolve(d)) is not None and r != m} for m in modules}
+
+
+def _subpackage(module: str) -> str:
+    """``mdep_env.physics.kernel`` -> ``mdep_env.physics``; a top-level module (``mdep_env.cli``) is its own node."""
+    return ".".join(module.split(".")[:2])
+
+
+def _cycle(edges: dict[str, set[str]]) -> list[str]:
+    """One import cycle of ``edges`` (``[a, b, ..., a]``), or ``[]``."""
+    try:
+        graphlib.TopologicalSorter(edges).prepare()
+    except graphlib.CycleError as exc:
+        return list(exc.args[1])
+    return []
+
+
+def test_no_import_cycle_between_modules_of_mdep_env() -> None:
+    assert _cycle(_module_edges(import_graph(), "mdep_env")) == []
+
+
+def test_no_import_cycle_between_subpackages_of_mdep_env() -> None:
+    packages: dict[str, set[str]] = {}
+    for module, imported in _module_edges(import_graph(), "mdep_env").items():
+        packages.setdefault(_subpackage(module), set()).update(_subpackage(d) for d in imported)
+    assert _cycle({p: deps - {p} for p, deps in packages.items()}) == []
+
+
+def test_core_imports_nothing_of_the_project() -> None:
+    graph = import_graph()
+    assert "mdep_env.core.constants" in graph and "mdep_env.core.mirrors" in graph
+    assert _violations(graph, "mdep_env.core", "mdep_env") == _violations(graph, "mdep_env.core", "mdep_env.core")
+    assert _violations(graph, "mdep_env.core", "agents") == []
+
+
+def test_cycle_finder_sees_a_loop_through_a_string_and_a_function_level_import() -> None:
+    graph = {
+        "mdep_env.a": _imported(ast.parse("LOADER = 'mdep_env.b.c:f'\n"), "mdep_env.a"),
+        "mdep_env.b.c": _imported(ast.parse("def f():\n    from mdep_env.a import g\n"), "mdep_env.b.c"),
+    }
+    assert set(_cycle(_module_edges(graph, "mdep_env"))) == {"mdep_env.a", "mdep_env.b.c"}
+    assert _cycle(_module_edges({"mdep_env.a": set(), "mdep_env.b.c": {"mdep_env.a.g"}}, "mdep_env")) == []

@@ -14,10 +14,9 @@ and an allowed range, and a wrong, missing or out-of-range value raises
 from __future__ import annotations
 
 import copy
-import importlib
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,8 @@ from typing import Any
 from mdep_env.config_dir import config_dir
 from mdep_env.core.constants import C_M_S
 from mdep_env.core.errors import ScenarioError, short_repr  # part of this module's API too (re-exported)
+from mdep_env.scenario.env_section import env_options, has_absorptance, randomization
+from mdep_env.scenario.thermal_section import thermal_config
 from mdep_env.yaml_input import MAX_VALUE_CHARS, YAMLInputError, is_small, key_lines, load_yaml_file, load_yaml_text
 
 CONFIG_DIR = config_dir()
@@ -262,13 +263,15 @@ def _validate_leaf(path: str, spec: Field, value: Any) -> Any:
     return x
 
 
-EXTRA_SECTIONS: dict[str, str] = {
-    "thermal": "mdep_env.physics.sail_thermal:thermal_config",
-    "env": "mdep_env.envs.config:validate_env_section",
-    "randomization": "mdep_env.envs.config:validate_randomization_section",
+EXTRA_SECTIONS: dict[str, Callable[[Scenario], Any]] = {
+    "thermal": lambda s: thermal_config(s.extra.get("thermal")),
+    "env": lambda s: env_options(s.extra.get("env"), {}, s.launch.t_final_s),
+    "randomization": lambda s: randomization(s.extra.get("randomization"), has_absorptance(s.extra, s.sail.mirror)),
 }
-"""Sections beside :data:`SCHEMA`, each validated by the module that uses it (``module:function``,
-called with the built :class:`Scenario`; imported only when the section is present)."""
+"""Sections beside :data:`SCHEMA`, each with the check of its types and ranges (called with the built
+:class:`Scenario`; :mod:`mdep_env.scenario.env_section`, :mod:`mdep_env.scenario.thermal_section`).
+What needs the physics (a randomisation's draws against the solver budget) is checked by the env's
+loader, :func:`mdep_env.envs.config.load_env_scenario`."""
 
 _EXTRA_DEPENDS_ON = frozenset({"launch.t_final_s", "sail.mirror"})
 """Schema fields the extra sections' validators read (env.control_interval_s <= t_F; an absorptance
@@ -398,21 +401,10 @@ def build_scenario(
     s = Scenario(name=name, extra=extra, **sections)
     _cross_checks(s)
     _check_inert(s, given, overridden)
-    for sec in EXTRA_SECTIONS:
+    for sec, validate in EXTRA_SECTIONS.items():
         if sec in extra and sec not in _valid_extra:
-            _section_validator(sec)(s)
+            validate(s)
     return s
-
-
-_VALIDATORS: dict[str, Any] = {}
-
-
-def _section_validator(sec: str) -> Any:
-    """The validating function of an extra section (imported on first use: those modules import this one)."""
-    if sec not in _VALIDATORS:
-        module, func = EXTRA_SECTIONS[sec].split(":")
-        _VALIDATORS[sec] = getattr(importlib.import_module(module), func)
-    return _VALIDATORS[sec]
 
 
 def _value(s: Scenario, path: str) -> Any:
@@ -502,17 +494,29 @@ def scenario_names() -> list[str]:
 def load_scenario(
     scenario: str | Path | Mapping[str, Any] | Scenario = "seed",
     overrides: Mapping[str, Any] | None = None,
+    *,
+    check: Callable[[Scenario], None] | None = None,
 ) -> Scenario:
     """Load and validate a scenario: a name under ``configs/scenarios``, a YAML path, a dict, or a Scenario.
 
     A file is read with the limits of :mod:`mdep_env.yaml_input` (size, aliases,
     duplicated keys); its errors start with the file's path and, where the field's
-    line is known, ``path:line:``.
+    line is known, ``path:line:``. ``check`` is a further check of a scenario built here (from a
+    file, a mapping or overrides) by the layer above that owns it (the env's loader passes the
+    randomisation's solver-budget check); its errors are placed in the file like the others.
     """
     if isinstance(scenario, Scenario):
-        return scenario.replace(overrides or {}) if overrides else scenario
+        if not overrides:
+            return scenario
+        s = scenario.replace(overrides)
+        if check is not None:
+            check(s)
+        return s
     if isinstance(scenario, Mapping):
-        return build_scenario(scenario, overrides)
+        s = build_scenario(scenario, overrides)
+        if check is not None:
+            check(s)
+        return s
     if not isinstance(scenario, (str, Path)):
         raise ScenarioError(f"scenario = {short_repr(scenario)} must be a name, a YAML path, a mapping or a Scenario")
     if isinstance(scenario, str) and (len(scenario) > _MAX_NAME_CHARS or "\0" in scenario):
@@ -538,7 +542,10 @@ def load_scenario(
         data = {}
     name = data.get("name", p.stem) if isinstance(data, Mapping) else None
     try:
-        return build_scenario(data, overrides, name=name if isinstance(name, str) else None)
+        s = build_scenario(data, overrides, name=name if isinstance(name, str) else None)
+        if check is not None:
+            check(s)
+        return s
     except ScenarioError as exc:
         raise ScenarioError(f"{_where_in_file(p, str(exc), overrides or {})}: {exc}") from None
 
