@@ -469,6 +469,8 @@ def _cross_checks(s: Scenario) -> None:
 
 def _check_design(path: str, name: str) -> None:
     """Read a design file now (bounded, cached by modification time), so a bad one is refused with its field."""
+    # imported on use, not to dodge a cycle (optics is below): optics loads numba, which a scenario
+    # without a design never needs
     from mdep_env.optics.stacks import DesignError, load_design
 
     try:
