@@ -35,6 +35,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.benchmark_figures import draw_all
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.stats import iqm_interval, mean_interval, paired_difference
 from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, write_text_atomic
@@ -48,7 +49,7 @@ SHIPPED = {"MDEP-Delayed-v0": POLICY_DIR / "delayed", "MDEP-Identify-v0": POLICY
 
 def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
     """The classical controllers of a task, tuned on the tuning seeds (factories)."""
-    from agents.controllers import constant, mpc, thermostat
+    from agents.controllers import constant, mpc, robust_mpc, thermostat
     from agents.controllers.oracle import ScheduleOracle
 
     out: dict[str, Callable[[], GroundPolicy]] = {
@@ -60,7 +61,8 @@ def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
         from agents.controllers.open_loop import NominalOpenLoop
 
         out["open_loop"] = NominalOpenLoop
-    out["mpc"] = lambda: mpc.tuned(env_id)
+    out["robust_mpc"] = lambda: robust_mpc.tuned(env_id)  # the model-based row: identifies the sail
+    out["nominal_mpc"] = lambda: mpc.tuned(env_id)  # the MPC on the nominal launch (the row `mpc` before issue 22)
 
     def privileged_thermostat() -> GroundPolicy:
         p = ScheduleOracle([1.0] * 10, target=0.97)
@@ -510,6 +512,7 @@ def main(argv: list[str] | None = None) -> int:
     write_text_atomic(out / "results.json", json.dumps(results, indent=1))
     write_text_atomic(out / "results.md", markdown(results))
     _figure(results, out)
+    draw_all(results, out)  # rliable's figures (agents.benchmark_figures)
     print(markdown(results))
     print(f"wrote {out}/results.json, results.md, safe_scores.png ({time.time() - t0:.0f} s)")
     return 0
