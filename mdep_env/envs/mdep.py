@@ -30,8 +30,8 @@ from mdep_env.envs.config import (
     drawn_overrides,
     load_env_scenario,
 )
+from mdep_env.envs.ids import ENV_IDS
 from mdep_env.envs.observation import N_HEAD, assemble, bin_power, normalisers
-from mdep_env.envs.registration import ENV_IDS
 from mdep_env.physics.budget import max_reflectance
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario, short_repr

@@ -6,8 +6,8 @@ Gymnasium 1.x has no plugin auto-registration: ``import mdep_env`` calls
 SubprocVecEnv workers). Importing this module registers as well, so
 ``"mdep_env.envs.registration:MDEP-v0"`` works without the package hook.
 
-The entry points are strings: registering imports only Gymnasium and the task
-table (:mod:`mdep_env.envs.tasks`, plain data), not the simulator. Each id also
+The entry points are strings: registering imports only Gymnasium and the id
+table (:mod:`mdep_env.envs.ids`, plain data), not the simulator. Each id also
 has :func:`~mdep_env.envs.batched.make_vector_env` as its ``vector_entry_point``, so
 ``gymnasium.make_vec("MDEP-v0", num_envs=N)`` builds the batched
 :class:`~mdep_env.envs.batched.MDEPBatchedVectorEnv` (N episodes in one compiled call; with
@@ -17,20 +17,10 @@ has :func:`~mdep_env.envs.batched.make_vector_env` as its ``vector_entry_point``
 
 from __future__ import annotations
 
-from mdep_env.envs.tasks import TASKS
+from mdep_env.envs.ids import ENV_IDS  # the table lives apart: the env reads it too (its render title)
 
 ENTRY_POINT = "mdep_env.envs.mdep:MDEPEnv"
 VECTOR_ENTRY_POINT = "mdep_env.envs.batched:make_vector_env"
-
-ENV_IDS: dict[str, dict[str, object]] = {
-    "MDEP-v0": {"scenario": "mdep_default"},
-    "MDEP-Seed-v0": {"scenario": "seed"},
-    "MDEP-Payload-v0": {"scenario": "mdep_payload"},
-    "MDEP-Randomized-v0": {"scenario": "mdep_randomized"},
-    **{env_id: t.env_kwargs() for env_id, t in TASKS.items() if env_id != "MDEP-v0"},
-}
-"""Registered ids and the keyword arguments each one passes to :class:`~mdep_env.envs.mdep.MDEPEnv`
-(the benchmark tasks of :mod:`mdep_env.envs.tasks` included)."""
 
 
 def register_envs() -> list[str]:
