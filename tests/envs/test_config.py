@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from mdep_env.envs.mdep import MDEPEnv, load_env_scenario
@@ -82,3 +84,18 @@ def test_env_sections_are_validated_when_the_scenario_loads(tmp_path):
         load_scenario(str(p))
     s = load_scenario("seed", {"env.info_ledger": "step", "randomization.payload_ratio": [0.0, 2.0]})
     assert s.extra == {"env": {"info_ledger": "step"}, "randomization": {"payload_ratio": [0.0, 2.0]}}
+
+
+def test_scenario_layer_checks_the_randomization_form_and_the_env_loader_its_budget(tmp_path):
+    from mdep_env.scenario import load_scenario
+
+    with pytest.raises(ScenarioError, match=r"^randomization\.q0\[0\] = 'wide' must be a number"):
+        load_scenario({}, {"randomization.q0": ["wide", 1.0]})  # the form needs no physics
+    wide = {"randomization.q0": [1.0, 3.5e7]}
+    assert load_scenario({}, wide).extra["randomization"]["q0"] == [1.0, 3.5e7]  # no draw is made here
+    with pytest.raises(ScenarioError, match=r"^randomization\.q0 reaches past the solver budget"):
+        load_env_scenario({}, wide)
+    path = tmp_path / "wide.yaml"
+    path.write_text("name: wide\nrandomization:\n  q0: [1.0, 3.5e7]\n", encoding="utf-8")
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(path))}:3: randomization\.q0 reaches past"):
+        load_env_scenario(path)  # the env loader's check is placed in the file like every other error
