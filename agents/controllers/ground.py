@@ -28,8 +28,6 @@ from mdep_env.envs.tasks import TASKS
 
 __all__ = ["GroundPolicy", "GroundSetup", "GroundView", "run_ground_episode", "setup_of"]
 
-C_M_S = 299_792_458.0
-
 
 @dataclass(frozen=True)
 class GroundSetup:
