@@ -58,8 +58,10 @@ nav:
       - agents.md
       - main_job.md
       - training.md
+      - learning.md
       - sweeps.md
   - inputs.md
+  - architecture.md
   - speed.md
   - changelog.md
   - api.md
