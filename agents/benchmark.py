@@ -38,7 +38,7 @@ import numpy as np
 from agents.benchmark_figures import draw_all
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.stats import iqm_interval, mean_interval, paired_difference
-from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, write_text_atomic
+from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, save_figure_atomic, write_text_atomic
 
 __all__ = ["SHIPPED", "baselines", "evaluate_task", "main"]
 
@@ -204,7 +204,7 @@ def _learning_curves(res: dict[str, Any], env_id: str, out: Path) -> Path | None
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
+    save_figure_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 
@@ -418,7 +418,7 @@ def _figure(results: dict[str, Any], out: Path) -> Path:
         ax.set_xlabel("safe score (Delta v / oracle, 0 if past the limit)")
     fig.tight_layout()
     p = out / "safe_scores.png"
-    fig.savefig(p, dpi=110)
+    save_figure_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 
@@ -451,7 +451,7 @@ def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None
     ax.grid(alpha=0.3)
     p = out / f"oracle_convergence_{env_id}.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
+    save_figure_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from agents.stats import iqm_interval, mean_interval
+from mdep_env.safe_io import save_figure_atomic, write_text_atomic
 
 __all__ = ["KIND_COLOURS", "draw_all", "score_matrices"]
 
@@ -115,7 +116,7 @@ def _draw_iqm(task: str, n: dict[str, Any], path: Path) -> None:
     ax.grid(axis="x", alpha=0.3)
     _legend(ax, {r["kind"] for r in rows})
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure_atomic(fig, path, dpi=110)
 
 
 def _draw_profiles(task: str, n: dict[str, Any], path: Path) -> None:
@@ -142,7 +143,7 @@ def _draw_profiles(task: str, n: dict[str, Any], path: Path) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper right", ncol=2)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure_atomic(fig, path, dpi=110)
 
 
 def _draw_improvement(task: str, n: dict[str, Any], path: Path) -> None:
@@ -165,7 +166,7 @@ def _draw_improvement(task: str, n: dict[str, Any], path: Path) -> None:
     ax.grid(axis="x", alpha=0.3)
     _legend(ax, {r["kind"] for r in rows})
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure_atomic(fig, path, dpi=110)
 
 
 def draw_all(results: dict[str, Any], out: Path) -> list[Path]:
@@ -178,7 +179,7 @@ def draw_all(results: dict[str, Any], out: Path) -> list[Path]:
             continue  # one deterministic episode: no distribution to draw
         n = _numbers(res)
         data = out / f"rliable_{task}.json"
-        data.write_text(json.dumps(n, indent=1) + "\n")
+        write_text_atomic(data, json.dumps(n, indent=1) + "\n")
         written.append(data)
         for kind, draw in (("iqm", _draw_iqm), ("profiles", _draw_profiles), ("improvement", _draw_improvement)):
             p = out / f"rliable_{kind}_{task}.png"

@@ -10,13 +10,13 @@ and after every ``every``-th step (and the last), whatever drives the episode (a
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from mdep_env.safe_io import atomic_path
 
 __all__ = ["FrameRecorder", "constant_episode", "main", "write_gif"]
 
@@ -54,15 +54,8 @@ def write_gif(frames: Sequence[np.ndarray], path: Path, fps: float = 10.0) -> Pa
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".gif", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=1000.0 / fps, loop=0)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

@@ -42,6 +42,7 @@ from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror, simul
 from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import beam_radius_m, capture_gaussian, f_kulkarni, f_optimal
 from mdep_env.physics.mirrors import TabulatedMirror
+from mdep_env.safe_io import write_bytes_atomic
 from mdep_env.scenario import Scenario, load_scenario
 
 __all__ = [
@@ -929,10 +930,11 @@ def _save(fig, out: Path, tight: bool = True) -> Path:
     fig.savefig(buf, dpi=DPI, format="png")
     _plt().close(fig)
     buf.seek(0)
+    png = io.BytesIO()
     with Image.open(buf) as im:
         small = im.convert("RGB").quantize(colors=256, dither=Image.Dither.NONE)
-        small.save(out, format="PNG", optimize=True)
-    return out
+        small.save(png, format="PNG", optimize=True)
+    return write_bytes_atomic(out, png.getvalue())
 
 
 def _n_spectra() -> int:

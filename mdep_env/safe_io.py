@@ -48,6 +48,7 @@ __all__ = [
     "read_text",
     "read_zip_member",
     "regular_file",
+    "save_figure_atomic",
     "write_bytes_atomic",
     "write_json_atomic",
     "write_text_atomic",
@@ -63,6 +64,9 @@ MAX_ARRAY_BYTES = 200_000_000
 """Largest array of an ``.npz`` (shape x item size, from its header), bytes."""
 
 _CHUNK = 1 << 20
+
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)  # read once at import (os.umask can only be read by setting it)
 
 
 class UnsafeInputError(ValueError):
@@ -99,6 +103,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp = Path(tmp_name)
     try:
         yield tmp
+        # mkstemp makes the file private (0600); give it the mode a plain open() would have
+        os.chmod(tmp, stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~_UMASK)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -132,6 +138,21 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
 
 def write_json_atomic(path: str | Path, data: Any, indent: int | None = 2) -> Path:
     return write_text_atomic(path, json.dumps(data, indent=indent))
+
+
+def save_figure_atomic(fig: Any, path: str | Path, **savefig_kwargs: Any) -> Path:
+    """``fig.savefig(path, **savefig_kwargs)`` atomically: drawn in memory first, then one atomic write.
+
+    ``fig`` is a Matplotlib figure (anything with ``savefig``; this module does not import Matplotlib).
+    The format is the suffix's (``png`` when there is none) unless ``format`` is given.
+    """
+    import io
+
+    path = Path(path)
+    savefig_kwargs.setdefault("format", path.suffix.lstrip(".") or "png")
+    buf = io.BytesIO()
+    fig.savefig(buf, **savefig_kwargs)
+    return write_bytes_atomic(path, buf.getvalue())
 
 
 def check_writable_folder(folder: str | Path, what: str = "--out") -> Path:

@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_float, bounded_int, run_command
+from mdep_env.safe_io import save_figure_atomic
 from mdep_env.scenario import load_scenario
 from mdep_env.sweep import Grid, Launch, LaunchResult, run_serial, validate
 
@@ -110,7 +111,7 @@ def _figure(a: argparse.Namespace, runner) -> int:
         ax.legend()
     fig.suptitle(f"cut-off study: d_S = 10 m, P0 = 50 GW, t_F = {a.t_final:g} s, band sail ({a.variant})")
     fig.tight_layout()
-    fig.savefig(a.out, dpi=120)
+    save_figure_atomic(fig, a.out, dpi=120)
     print(f"wrote {a.out}")
     return 0
 
