@@ -12,15 +12,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from mdep_env.scenario import load_scenario, parse_set
 
     scenario = load_scenario(args.scenario, parse_set(args.set or []))  # a bad input fails before numba loads
-    from mdep_env.physics.cavity import Simulator
+    from mdep_env.physics.cavity import Simulator, kernel_compile_notice
 
     thermal = None
-    if "thermal" in scenario.extra or args.thermal:
-        from mdep_env.physics.sail_thermal import thermal_for_scenario
+    with kernel_compile_notice():  # a cold cache: one line now, not after the thermal tables compile silently
+        if "thermal" in scenario.extra or args.thermal:
+            from mdep_env.physics.sail_thermal import thermal_for_scenario
 
-        thermal = thermal_for_scenario(scenario)
-    sim = Simulator(scenario, record="nodes", thermal=thermal.table if thermal else None,
-                    sail=thermal.mirror if thermal else None)
+            thermal = thermal_for_scenario(scenario)
+        sim = Simulator(scenario, record="nodes", thermal=thermal.table if thermal else None,
+                        sail=thermal.mirror if thermal else None)
     report = None
     if not args.quiet and (args.progress or sim.work_estimate.seconds > PROGRESS_AFTER_S):
         report = _progress_line

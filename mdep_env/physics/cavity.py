@@ -55,6 +55,14 @@ RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
 KERNEL_COMPILE_ABOUT = "1-2 min"
 """How long the kernel's first compile takes on 2 cores (85 s with the cores busy: ``benchmarks/bench_first_run.py``)."""
 
+
+def kernel_compile_notice():
+    """The first run's one line for the kernel (a context manager, :func:`compile_notice`): printed on entry
+    when the kernel's cache is cold. A command entered with it (``mdep simulate``) announces the compile
+    before the thermal model's smaller kernels compile too; the Simulator inside then prints nothing more."""
+    return compile_notice(K.advance, "the cavity simulator's kernel", KERNEL_COMPILE_ABOUT)
+
+
 _FIRST_CALL_S: list[float] = []
 """Time the first Simulator of this process spent loading (or compiling) the kernel, s."""
 
@@ -350,7 +358,7 @@ class Simulator:
         if _FIRST_CALL_S:
             self.reset()
             return
-        with compile_notice(K.advance, "the cavity simulator's kernel", KERNEL_COMPILE_ABOUT):
+        with kernel_compile_notice():
             self.reset()
             # load the compiled kernel now (reset loaded a part), so that no wall_time_s includes it
             self._kernel_advance(-math.inf, 0)  # returns at once: t_s = -inf is reached
