@@ -29,7 +29,9 @@ Each trial is one ``agents.train`` run (its run folder in ``<out>/runs/<trial na
 it); every ``evaluation.every`` env steps the current policy runs the held-out episodes and the trial reports
 the result to Tune with a checkpoint (model + VecNormalize statistics), and at the end the final model does.
 A stopped sweep (Ctrl-C, a lost node) continues with ``--resume``: finished trials are kept, unfinished ones
-continue from their last checkpoint (:meth:`ray.tune.Tuner.restore`). The results, aggregated over training
+continue from their last checkpoint (:meth:`ray.tune.Tuner.restore`). A trial whose worker dies (or that
+raises) is restarted once from its last checkpoint; one that fails again is listed as failed in the table
+with its error, beside every trial that finished. The results, aggregated over training
 seeds with :mod:`agents.stats` (IQM and mean with 95 % bootstrap intervals, paired differences against the first
 configuration), are written to ``<out>/results.md`` and ``<out>/results.json``; Tune's own records are in
 ``<out>/tune/<name>``. Without ``--address`` Ray starts embedded on loopback (:func:`mdep_env.sweep.start_ray`).
@@ -77,6 +79,9 @@ SEED_KEY = "agents.seed"
 SPACE_FUNCTIONS = ("grid_search", "choice", "uniform", "loguniform", "randint", "lograndint", "randn")
 # numbers of a report that do not depend on where or when the trial ran
 TIMING_KEYS = ("wall_time_s", "steps_per_s", "node_id")
+
+MAX_TRIAL_RETRIES = 1
+"""Restarts of a trial whose worker died or that raised, before it is reported as failed (Tune's max_failures)."""
 
 
 class SweepError(ValueError):
@@ -399,10 +404,15 @@ def run_sweep(
     resume: bool = False,
     num_cpus: int | None = None,
     callbacks: list | None = None,
+    trainable: Callable[..., None] | None = None,
 ) -> dict[str, Any]:
     """Run (or, with ``resume``, continue) a sweep; write the results table; return it as a dict.
 
-    ``callbacks``: Ray Tune callbacks (``ray.tune.Callback``) added to the run.
+    ``callbacks``: Ray Tune callbacks (``ray.tune.Callback``) added to the run. ``trainable``: the
+    function Tune runs per trial, called as ``trainable(config, spec=..., runs_dir=...)`` (default
+    :func:`trial`; the tests give one whose worker dies). A trial whose worker dies (or that raises)
+    is restarted once from its last checkpoint (``FailureConfig(max_failures=1)``); one that fails
+    again is a row of ``failed`` in the table, with its error, and every finished trial is kept.
     """
     from mdep_env.sweep import prepare_embedded, start_ray
 
@@ -417,20 +427,20 @@ def run_sweep(
         raise SweepError(f"--resume: no sweep to resume in {exp}")
     if not resume and exp.exists():
         raise SweepError(f"{exp} exists: continue it with --resume, or choose another --out")
-    trainable = tune.with_resources(
-        tune.with_parameters(trial, spec=spec, runs_dir=str(outp / "runs")), {"cpu": spec.cpus_per_trial}
+    wrapped = tune.with_resources(
+        tune.with_parameters(trainable or trial, spec=spec, runs_dir=str(outp / "runs")), {"cpu": spec.cpus_per_trial}
     )
     started = start_ray(address, num_cpus)
     try:
         if resume:
-            tuner = tune.Tuner.restore(str(exp), trainable, resume_unfinished=True, resume_errored=True)
+            tuner = tune.Tuner.restore(str(exp), wrapped, resume_unfinished=True, resume_errored=True)
         else:
             search_alg = None
             if spec.search_alg:
                 kw = dict(spec.search_alg)
                 search_alg = tune.create_searcher(kw.pop("name"), metric=spec.metric, mode=spec.mode, **kw)
             tuner = tune.Tuner(
-                trainable,
+                wrapped,
                 param_space=search_space(spec),
                 tune_config=tune.TuneConfig(
                     metric=spec.metric,
@@ -444,6 +454,7 @@ def run_sweep(
                     storage_path=str(storage),
                     callbacks=callbacks,
                     checkpoint_config=tune.CheckpointConfig(num_to_keep=2),
+                    failure_config=tune.FailureConfig(max_failures=MAX_TRIAL_RETRIES),
                     verbose=1,
                 ),
             )
@@ -453,15 +464,26 @@ def run_sweep(
             import ray
 
             ray.shutdown()
-    trials = []
+    trials, failed = [], []
     for r in grid:
-        if r.metrics and r.metrics.get("final"):
-            trials.append({"params": {k: r.config[k] for k in sorted(r.config)}, "metrics": dict(r.metrics)})
+        params = {k: r.config[k] for k in sorted(r.config)}
+        if r.error is not None:
+            failed.append({"params": params, "error": _one_line(r.error), "path": r.path})
+        elif r.metrics and r.metrics.get("final"):
+            trials.append({"params": params, "metrics": dict(r.metrics)})
+        # else: not finished (a stopped sweep): neither row; --resume continues it
     table = aggregate(trials, n_expected=n_trials(spec))
+    table["failed"] = failed
     outp.mkdir(parents=True, exist_ok=True)
     write_text_atomic(outp / "results.json", json.dumps(table, indent=1, default=str))
     write_text_atomic(outp / "results.md", markdown(table))
     return table
+
+
+def _one_line(error: BaseException) -> str:
+    """A failed trial's error in one line: its type and first line (Tune's own record keeps the traceback)."""
+    first = next((ln for ln in str(error).splitlines() if ln.strip()), "")
+    return f"{type(error).__name__}: {first}"[:300]
 
 
 def aggregate(trials: list[dict[str, Any]], n_expected: int | None = None) -> dict[str, Any]:
@@ -529,6 +551,13 @@ def markdown(table: dict[str, Any]) -> str:
         m = t["metrics"]
         seed = t["params"].get(SEED_KEY)
         lines.append(f"| {m.get('run_dir')} | {seed} | {m['delta_v_mean']:.5f} | {m.get('node_id', '')} |")
+    failed = table.get("failed", [])
+    if failed:
+        lines += ["", f"{len(failed)} trial(s) failed (each retried {MAX_TRIAL_RETRIES} time(s)); Tune's record "
+                  "has the traceback:", "", "| parameters | error | Tune record |", "|---|---|---|"]
+        for f in failed:
+            params = ", ".join(f"{k}={v}" for k, v in f["params"].items())
+            lines.append(f"| {params} | {f['error'].replace('|', '/')} | {f['path']} |")
     return "\n".join(lines) + "\n"
 
 
