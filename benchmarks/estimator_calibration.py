@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 import mdep_env  # noqa: F401
 from agents.controllers.ground import run_ground_episode, setup_of
 from agents.controllers.robust_mpc import RobustMPC, tuned
+from mdep_env.safe_io import save_figure_atomic, write_json_atomic
 
 TRUTH_KEYS = {
     "absorptance_in_band": "absorptance_in_band",
@@ -149,10 +149,8 @@ def figure(summary: dict, path: Path) -> None:
     seeds = summary["seeds"]
     fig.suptitle(f"{summary['task']}: {summary['launches']} launches from the prior (seeds {seeds[0]}-{seeds[-1]})")
     fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    save_figure_atomic(fig, path, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def summarise(data: dict) -> dict:
@@ -162,9 +160,7 @@ def summarise(data: dict) -> dict:
 
 
 def _write_json(obj: dict, path: Path) -> None:
-    tmp = path.with_suffix(".tmp.json")
-    tmp.write_text(json.dumps(obj, indent=1))
-    os.replace(tmp, path)
+    write_json_atomic(path, obj, indent=1)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -290,6 +290,7 @@ def write_cheap(out_root: Path, readme_in: Path) -> list[Path]:
 
     import mdep_env  # noqa: F401
     from agents.benchmark_figures import draw_all
+    from mdep_env.safe_io import write_text_atomic
 
     ids = [i for i in registry if i.startswith("MDEP-")]
     results = json.loads(RESULTS.read_text())
@@ -299,13 +300,13 @@ def write_cheap(out_root: Path, readme_in: Path) -> list[Path]:
     envs.mkdir(parents=True, exist_ok=True)
     for f in facts:
         p = envs / f"{f['id']}.md"
-        p.write_text(env_page(f, results))
+        write_text_atomic(p, env_page(f, results))
         written.append(p)
-    (envs / "index.md").write_text(env_index(facts))
+    write_text_atomic(envs / "index.md", env_index(facts))
     written.append(envs / "index.md")
     text = readme_in.read_text()
     a, b = text.index(TABLE_START), text.index(TABLE_END) + len(TABLE_END)
-    (out_root / "README.md").write_text(text[:a] + readme_table(facts, results) + text[b:])
+    write_text_atomic(out_root / "README.md", text[:a] + readme_table(facts, results) + text[b:])
     written.append(out_root / "README.md")
     bench = out_root / "docs" / "benchmark_results"
     bench.mkdir(parents=True, exist_ok=True)

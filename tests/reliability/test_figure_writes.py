@@ -76,9 +76,10 @@ def _calls(tree: ast.AST, attr: str) -> list[ast.Call]:
 
 
 def test_every_figure_and_text_write_in_the_package_goes_through_safe_io():
-    """``savefig``/``imwrite`` only into memory or an ``atomic_path`` temporary; no ``write_text``/``write_bytes``."""
+    """``savefig``/``imwrite`` only into memory or an ``atomic_path`` temporary; no ``write_text``/``write_bytes``
+    (in the package and in the scripts that write the docs)."""
     bad = []
-    for folder in ("mdep_env", "agents"):
+    for folder in ("mdep_env", "agents", "docs"):
         for path in sorted((ROOT / folder).rglob("*.py")):
             if path.name == "safe_io.py":
                 continue
