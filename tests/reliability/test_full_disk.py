@@ -28,8 +28,10 @@ resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))
 
 
 def _run_limited(body: str, limit: int, cwd: Path, warm: str = "", timeout: float = 300) -> subprocess.CompletedProcess:
-    code = LIMITED.format(warm=warm, limit=int(limit), body=body)
     env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_STATE_HOME": str(cwd / "state")}
+    if warm:  # in its own process first: a cold cache's compile notices and cache writes stay out of the limited run
+        subprocess.run([sys.executable, "-c", warm], check=True, capture_output=True, timeout=timeout, cwd=cwd, env=env)
+    code = LIMITED.format(warm=warm, limit=int(limit), body=body)
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, cwd=cwd, env=env)
 
 
@@ -77,10 +79,16 @@ TINY = {
     "agents": {"seed": 0, "eval_freq": 128, "n_eval_episodes": 2, "checkpoint_freq": 128},
 }
 # a whole episode first: numba compiles (and caches) lazily, and its cache writes must not meet the limit
-WARM_TRAIN = """import gymnasium as gym, mdep_env, agents.callbacks, agents.run_folder
+WARM_TRAIN = """import numpy as np, gymnasium as gym, mdep_env, agents.callbacks, agents.run_folder
 env = gym.make('MDEP-v0', overrides={'launch.t_final_s': 50.0}, control_interval_s=5.0)
 env.reset(seed=0)
 while not any(env.step(env.action_space.sample())[2:4]):
+    pass
+# training steps the batched env (agents.vec_env: auto), whose kernels compile and cache on their own
+from agents.vec_env import MDEPBatchedVecEnv
+venv = MDEPBatchedVecEnv('MDEP-v0', 2, env_kwargs=dict(overrides={'launch.t_final_s': 50.0}, control_interval_s=5.0))
+venv.reset()
+while not venv.step(np.zeros((2, *venv.action_space.shape), np.float32))[2].any():
     pass"""
 
 
