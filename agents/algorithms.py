@@ -11,7 +11,7 @@ Each :class:`Algorithm` lists the keyword arguments of its SB3 class that a conf
 (the others are set by agents.train or need objects a YAML file cannot hold safely, such as
 ``action_noise`` or ``replay_buffer_class``), the keys that accept rl-zoo3's ``lin_<x>``
 schedule, and its policy names. Values are checked here (:func:`check_values`) so that a bad
-one is a one-line :class:`agents.train_config.ConfigError` before anything is built.
+one is a one-line :class:`ConfigError` before anything is built.
 """
 
 from __future__ import annotations
@@ -22,15 +22,24 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from agents.literals import parse_kwargs
+
 __all__ = [
     "ALGORITHMS",
     "Algorithm",
+    "ConfigError",
+    "algo_kwargs",
     "algo_of_folder",
     "algorithm",
     "canonical_name",
     "check_policy_kwargs",
     "check_values",
 ]
+
+
+class ConfigError(ValueError):
+    """A training config that cannot be used; the message is one line naming the file and field."""
+
 
 _PPO_KEYS = frozenset(
     {
@@ -338,3 +347,31 @@ def check_policy_kwargs(algo: Algorithm, policy: str, policy_kwargs: dict[str, A
         raise ValueError(
             f"{src}: {sorted(unknown)} are not keywords of {algo.class_name}'s {policy}; allowed {sorted(allowed)}"
         )
+
+
+def algo_kwargs(hp: dict[str, Any], algo: str = "ppo", src: str = "config") -> dict[str, Any]:
+    """The algorithm's keyword arguments: its config keys (values checked), ``lin_<x>`` schedules, policy_kwargs.
+
+    ``train_freq: [4, step]`` (a YAML list) becomes the tuple SB3 expects.
+    """
+    spec = ALGORITHMS[algo]
+    kw = {k: v for k, v in hp.items() if k in spec.keys}
+    try:
+        check_values(spec, kw, src)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    if isinstance(kw.get("train_freq"), list):
+        kw["train_freq"] = (int(kw["train_freq"][0]), str(kw["train_freq"][1]))
+    for key in spec.schedules:
+        v = kw.get(key)
+        if isinstance(v, str):
+            if not v.startswith("lin_"):
+                raise ConfigError(f"{src}: {key} = {v[:40]!r} must be a number or rl-zoo3's 'lin_<number>'")
+            try:
+                x0 = float(v[4:])
+            except ValueError:
+                raise ConfigError(f"{src}: {key} = {v[:40]!r}: 'lin_' must be followed by a number") from None
+            kw[key] = lambda p, x0=x0: p * x0  # rl-zoo3's linear schedule
+    if "policy_kwargs" in hp:
+        kw["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{src}: policy_kwargs")
+    return kw

@@ -10,51 +10,26 @@ folder (agents/policies/*) carries ``SHA256SUMS``, verified before anything is l
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from agents.algorithms import ALGORITHMS
-from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
 from agents.common import OBS_BETA, Policy, structured_to_controls
-from agents.controllers.learned import SB3Actor, input_history, run_algo
-from agents.literals import parse_kwargs
-from mdep_env.yaml_input import load_yaml_file
+from agents.controllers.learned import (  # the loader's home; these names stay importable here
+    SHIPPED_POLICIES_DIR,
+    load_run,
+    model_hyperparameters,
+    run_hyperparameters,
+)
 
-__all__ = ["DEFAULT_POLICY_DIR", "SHIPPED_POLICIES_DIR", "PPOPolicy"]
+__all__ = ["DEFAULT_POLICY_DIR", "SHIPPED_POLICIES_DIR", "PPOPolicy", "model_hyperparameters", "run_hyperparameters"]
 
-SHIPPED_POLICIES_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY_DIR = SHIPPED_POLICIES_DIR / "default"
 # wrappers whose action mapping PPOPolicy reproduces on a plain env (at most one of them)
 KNOWN_WRAPPERS = ("StructuredActionWrapper", "ResidualFeedbackWrapper")
 # wrappers that leave the action alone: a training-only reward, and the inputs SB3Actor replays
 # (the frame stack, the delay-aware buffer: agents.controllers.learned.input_history)
 PASS_THROUGH_WRAPPERS = ("SafetyMarginReward", "FrameStackObservation", "DelayAwareObservation")
-
-
-def _is_shipped(folder: Path) -> bool:
-    """Whether ``folder`` is under agents/policies/, as named or once resolved (a symlinked folder counts)."""
-    named = Path(os.path.abspath(folder)).parent.resolve()
-    return SHIPPED_POLICIES_DIR in (named, folder.resolve().parent)
-
-
-def run_hyperparameters(cfg: Path) -> dict:
-    """A run folder's config.yaml: the env id's hyper-parameters, ``policy_kwargs`` parsed as a literal."""
-    data = load_yaml_file(cfg) or {}  # bounded: a run folder may come from anywhere
-    key = next((k for k in data if k != "agents"), None)
-    hp = dict(data.get(key) or {}) if key else {}
-    if "policy_kwargs" in hp:
-        hp["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{cfg}: {key}.policy_kwargs")
-    return hp
-
-
-def model_hyperparameters(hp: dict, algo: str, src: str = "config.yaml") -> dict:
-    """What :func:`agents.artifacts.load_model` rebuilds a model zip from: the policy name and the
-    algorithm's keyword arguments of a run's config (``lin_<x>`` schedules as functions)."""
-    from agents.train_config import algo_kwargs
-
-    return {"policy": hp.get("policy", ALGORITHMS[algo].policies[0]), **algo_kwargs(hp, algo, src)}
 
 
 class PPOPolicy(Policy):
@@ -74,10 +49,11 @@ class PPOPolicy(Policy):
     ``beta``, ``light_time_s``, ``t_s``), which no ground station has. The shipped MDEP-v0 default
     (agents/policies/default) is such a run; the structured and raw-action runs read only the observation.
 
-    A folder with ``SHA256SUMS`` is verified first (a shipped folder must have one, covering the
-    model and statistics); a mismatch raises :class:`agents.artifacts.ChecksumError`. A folder
-    whose statistics exist only as SB3's ``vecnormalize.pkl`` is refused
-    (:class:`agents.artifacts.UnsafeFileError`, with the conversion command).
+    The folder is loaded by :func:`agents.controllers.learned.load_run`, the loader
+    :class:`~agents.controllers.learned.LearnedPolicy` uses too: a folder with ``SHA256SUMS`` is
+    verified first (a shipped folder must have one, covering the model and statistics); a mismatch
+    raises :class:`agents.artifacts.ChecksumError`. A folder whose statistics exist only as SB3's
+    ``vecnormalize.pkl`` is refused (:class:`agents.artifacts.UnsafeFileError`, with the conversion command).
 
     Warning
     -------
@@ -93,36 +69,11 @@ class PPOPolicy(Policy):
         device: str = "cpu",
     ) -> None:
         super().__init__()
-        self.run_dir = Path(run_dir)
+        run = load_run(run_dir, model, device)
+        self.run_dir, self.algo, self.model, self.vecnorm = run.folder, run.algo, run.model, run.vecnorm
+        self.actor = run.actor
         self.name = name or f"ppo:{self.run_dir.name}"
-        stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
-        if (self.run_dir / CHECKSUM_FILE).exists() or _is_shipped(self.run_dir):
-            required = (model, "config.yaml", *((stats,) if (self.run_dir / stats).exists() else ()))
-            verify_checksums(self.run_dir, required=required)
-        hp, self.wrapper, self.wrapper_kwargs, cfg = self._read_config()
-        self.algo = run_algo(self.run_dir, cfg)
-        self.model = load_model(
-            self.run_dir / model, self.algo, hp=model_hyperparameters(hp, self.algo, str(self.run_dir)), device=device
-        )
-        self.vecnorm: NormalizationStats | None = None
-        npz = self.run_dir / stats
-        if npz.exists():
-            self.vecnorm = NormalizationStats.load(npz)
-            if self.vecnorm.obs_mean.shape != self.model.observation_space.shape:
-                raise UnsafeFileError(
-                    f"{npz}: statistics for observations of shape {self.vecnorm.obs_mean.shape}; "
-                    f"the model takes {self.model.observation_space.shape}"
-                )
-        elif npz.with_suffix(".pkl").exists():
-            pkl = npz.with_suffix(".pkl")
-            raise UnsafeFileError(
-                f"{pkl} is a pickle (loading it can run code) and is not read; if you trust it, convert it once: "
-                f"python -m agents.artifacts convert {pkl} {npz}"
-            )
-        elif hp.get("normalize"):
-            raise FileNotFoundError(f"{npz} does not exist (config.yaml trains with normalize)")
-        history = input_history(cfg, int(self.model.action_space.shape[0]))
-        self.actor = SB3Actor(self.model, ALGORITHMS[self.algo].recurrent, self.vecnorm, history)
+        self.wrapper, self.wrapper_kwargs = self._action_wrapper(run.hyperparameters)
         self._heuristic = None
         self.privileged = self.wrapper == "ResidualFeedbackWrapper"
         if self.wrapper == "ResidualFeedbackWrapper":
@@ -130,13 +81,8 @@ class PPOPolicy(Policy):
 
             self._heuristic = FeedbackHeuristic(**dict((self.wrapper_kwargs or {}).get("heuristic") or {}))
 
-    def _read_config(self) -> tuple[dict, str | None, dict, dict]:
-        """(hyper-parameters, action wrapper name or None, its kwargs, the whole config.yaml)."""
-        cfg = self.run_dir / "config.yaml"
-        if not cfg.exists():
-            return {}, None, {}, {}
-        data = load_yaml_file(cfg) or {}
-        hp = run_hyperparameters(cfg)
+    def _action_wrapper(self, hp: dict) -> tuple[str | None, dict]:
+        """(the action wrapper's class name or None, its kwargs) of the run's ``env_wrapper``."""
         wrapper, wrapper_kwargs = None, {}
         w = hp.get("env_wrapper")
         for item in ([w] if isinstance(w, (str, dict)) else w) or []:
@@ -146,11 +92,11 @@ class PPOPolicy(Policy):
                 continue
             if short not in KNOWN_WRAPPERS or wrapper is not None:
                 raise ValueError(
-                    f"{cfg}: env_wrapper {w!r}: PPOPolicy reproduces one of {', '.join(KNOWN_WRAPPERS)} "
-                    f"(besides {', '.join(PASS_THROUGH_WRAPPERS)}) only"
+                    f"{self.run_dir / 'config.yaml'}: env_wrapper {w!r}: PPOPolicy reproduces one of "
+                    f"{', '.join(KNOWN_WRAPPERS)} (besides {', '.join(PASS_THROUGH_WRAPPERS)}) only"
                 )
             wrapper, wrapper_kwargs = short, kw
-        return hp, wrapper, dict(wrapper_kwargs or {}), data
+        return wrapper, dict(wrapper_kwargs or {})
 
     def reset(self, env=None):
         super().reset(env)

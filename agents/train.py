@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents import warm_start
 from agents.algorithms import ALGORITHMS, check_policy_kwargs
 from agents.artifacts import (
     ChecksumError,
@@ -73,10 +74,10 @@ from agents.train_config import (
     algo_kwargs,
     env_kwargs,
     load_config,
-    load_warm_start,
     make_wrapper,
     normalize_kwargs,
     ppo_kwargs,
+    read_config_mapping,
     wrapper_spec,
 )
 from mdep_env.safe_io import UnsafeInputError, atomic_path, check_writable_folder, write_text_atomic
@@ -86,6 +87,7 @@ __all__ = [
     "ConfigError",
     "algo_kwargs",
     "load_config",
+    "load_warm_start",
     "main",
     "make_env",
     "make_wrapper",
@@ -105,6 +107,19 @@ EXIT_CODES = {"SIGINT": 130, "SIGTERM": 143}  # the shell's 128 + signal number
 PROGRESS_MODES = ("auto", "bar", "lines", "none")
 REPLAY_FILE = "replay_buffer.npz"
 SELECTION_SEED_0 = 1_000  # first selection seed (held-out evaluation seeds start at 10,000)
+
+
+def load_warm_start(path: str | Path | dict[str, Any], algo: str):
+    """The checked ``warm_start`` section of a config (:class:`agents.warm_start.WarmStart`), or None.
+
+    A warm start needs ``agents.algo: ppo_lagrangian`` (its imitation term lives there; with
+    ``lagrangian_lr: 0`` the multiplier stays 0 and the update is PPO's).
+    """
+    data, src = read_config_mapping(path)
+    w = warm_start.warm_start_settings(data.get("warm_start") if isinstance(data, dict) else None, src)
+    if w is not None and algo != "ppo_lagrangian":
+        raise ConfigError(f"{src}: warm_start needs agents.algo = ppo_lagrangian (got {algo!r})")
+    return w
 
 
 def make_env(
@@ -405,8 +420,6 @@ def train(
             done = 0
         warm_meta = None
         if warm is not None:
-            from agents import warm_start
-
             if ckpt is None:
                 warm_meta = warm_start.apply(model, venv if nk is not None else None, warm, str(config))
             else:

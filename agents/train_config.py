@@ -22,7 +22,8 @@ import importlib
 from pathlib import Path
 from typing import Any
 
-from agents.algorithms import ALGORITHMS, Algorithm, algo_of_folder, algorithm, check_values
+# ConfigError and algo_kwargs live with the algorithms (a run folder's loader reads them too); kept importable here
+from agents.algorithms import ALGORITHMS, Algorithm, ConfigError, algo_kwargs, algo_of_folder, algorithm
 from agents.literals import parse_kwargs
 from mdep_env.yaml_input import YAMLInputError, load_yaml_text
 
@@ -31,7 +32,6 @@ __all__ = [
     "ConfigError",
     "algo_kwargs",
     "load_config",
-    "load_warm_start",
     "make_wrapper",
     "normalize_kwargs",
     "ppo_kwargs",
@@ -66,10 +66,6 @@ AGENT_DEFAULTS: dict[str, Any] = {
 }
 VEC_ENVS = ("auto", "batched", "dummy", "subproc", "mdep")
 DEVICES = ("cpu", "cuda", "auto")
-
-
-class ConfigError(ValueError):
-    """A training config that cannot be used; the message is one line naming the file and field."""
 
 
 def _positive_int(value: Any, where: str, minimum: int = 1) -> int:
@@ -201,21 +197,6 @@ def load_config(path: str | Path | dict[str, Any], env_id: str | None = None) ->
     return env_id, hp, agent
 
 
-def load_warm_start(path: str | Path | dict[str, Any], algo: str):
-    """The checked ``warm_start`` section of a config (:class:`agents.warm_start.WarmStart`), or None.
-
-    A warm start needs ``agents.algo: ppo_lagrangian`` (its imitation term lives there; with
-    ``lagrangian_lr: 0`` the multiplier stays 0 and the update is PPO's).
-    """
-    from agents.warm_start import warm_start_settings
-
-    data, src = read_config_mapping(path)
-    w = warm_start_settings(data.get("warm_start") if isinstance(data, dict) else None, src)
-    if w is not None and algo != "ppo_lagrangian":
-        raise ConfigError(f"{src}: warm_start needs agents.algo = ppo_lagrangian (got {algo!r})")
-    return w
-
-
 def wrapper_spec(hp: dict[str, Any], src: str = "config") -> list[tuple[str, dict[str, Any]]]:
     """rl-zoo3 env_wrapper -> [(dotted class name, kwargs)]."""
     w = hp.get("env_wrapper")
@@ -269,34 +250,6 @@ def env_kwargs(hp: dict[str, Any], src: str = "config") -> dict[str, Any]:
 def ppo_kwargs(hp: dict[str, Any], src: str = "config") -> dict[str, Any]:
     """PPO keyword arguments: the config's PPO keys, ``lin_<x>`` schedules and the parsed policy_kwargs."""
     return algo_kwargs(hp, "ppo", src)
-
-
-def algo_kwargs(hp: dict[str, Any], algo: str = "ppo", src: str = "config") -> dict[str, Any]:
-    """The algorithm's keyword arguments: its config keys (values checked), ``lin_<x>`` schedules, policy_kwargs.
-
-    ``train_freq: [4, step]`` (a YAML list) becomes the tuple SB3 expects.
-    """
-    spec = ALGORITHMS[algo]
-    kw = {k: v for k, v in hp.items() if k in spec.keys}
-    try:
-        check_values(spec, kw, src)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    if isinstance(kw.get("train_freq"), list):
-        kw["train_freq"] = (int(kw["train_freq"][0]), str(kw["train_freq"][1]))
-    for key in spec.schedules:
-        v = kw.get(key)
-        if isinstance(v, str):
-            if not v.startswith("lin_"):
-                raise ConfigError(f"{src}: {key} = {v[:40]!r} must be a number or rl-zoo3's 'lin_<number>'")
-            try:
-                x0 = float(v[4:])
-            except ValueError:
-                raise ConfigError(f"{src}: {key} = {v[:40]!r}: 'lin_' must be followed by a number") from None
-            kw[key] = lambda p, x0=x0: p * x0  # rl-zoo3's linear schedule
-    if "policy_kwargs" in hp:
-        kw["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{src}: policy_kwargs")
-    return kw
 
 
 def normalize_kwargs(hp: dict[str, Any], src: str = "config") -> dict[str, Any] | None:

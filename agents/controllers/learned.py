@@ -1,33 +1,53 @@
-"""Learned policies on the env's raw action space: the training-time reward wrapper and the loader.
+"""Learned policies on the env's raw action space: the one loader of a run folder, and the training-time reward.
 
 The policies act on ``Box(-1, 1, (n,))`` as the env defines it: no heuristic inside, no Doppler
 mapping, no simulator at run time. The only training-time addition is a reward term that
 keeps a margin below the thermal limit (:class:`SafetyMarginReward`); it does not touch the
 action or the observation, so the policy runs on a plain ``gymnasium.make(task_id)``.
+
+:func:`load_run` is the one loader of a run folder of :mod:`agents.train` or a shipped policy folder
+(agents/policies/*): checksums first, then the config, the model zip (never unpickled,
+:func:`agents.artifacts.load_model`) and the normalisation statistics. :class:`LearnedPolicy` (the
+ground view) and :class:`agents.policy.PPOPolicy` (the env-side interface, with the training's
+action wrappers) both act through it.
 """
 
 from __future__ import annotations
 
+import json
+import os
 from collections import deque
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from agents.algorithms import ALGORITHMS, algo_kwargs, algorithm
+from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
 from agents.controllers.ground import GroundPolicy, GroundView
 from agents.delay_aware import InFlightCommands, delay_aware_of
+from agents.literals import parse_kwargs
 from mdep_env.yaml_input import load_yaml_file
 
 __all__ = [
+    "SHIPPED_POLICIES_DIR",
     "FrameHistory",
     "LearnedPolicy",
+    "LoadedRun",
     "SB3Actor",
     "SafetyMarginReward",
     "frame_stack_of",
     "input_history",
+    "load_run",
+    "model_hyperparameters",
     "run_algo",
+    "run_hyperparameters",
 ]
+
+SHIPPED_POLICIES_DIR = Path(__file__).resolve().parent.parent / "policies"
+"""The shipped policy folders (agents/policies/*): each must carry ``SHA256SUMS``."""
 
 
 class SafetyMarginReward(gym.Wrapper):
@@ -146,10 +166,6 @@ def run_algo(run_dir: str | Path, cfg: dict[str, Any] | None = None) -> str:
     RecurrentPPO existed) is PPO. Two that disagree, or a name :mod:`agents.algorithms` does not
     know, is refused (ValueError).
     """
-    import json
-
-    from agents.algorithms import algorithm
-
     run_dir = Path(run_dir)
     names = {}
     if (run_dir / "meta.json").exists():
@@ -216,50 +232,107 @@ class SB3Actor:
         return a
 
 
+def is_shipped(folder: Path) -> bool:
+    """Whether ``folder`` is under agents/policies/, as named or once resolved (a symlinked folder counts)."""
+    named = Path(os.path.abspath(folder)).parent.resolve()
+    return SHIPPED_POLICIES_DIR in (named, folder.resolve().parent)
+
+
+def run_hyperparameters(cfg: Path) -> dict:
+    """A run folder's config.yaml: the env id's hyper-parameters, ``policy_kwargs`` parsed as a literal."""
+    data = load_yaml_file(cfg) or {}  # bounded: a run folder may come from anywhere
+    key = next((k for k in data if k != "agents"), None)
+    hp = dict(data.get(key) or {}) if key else {}
+    if "policy_kwargs" in hp:
+        hp["policy_kwargs"] = parse_kwargs(hp["policy_kwargs"], f"{cfg}: {key}.policy_kwargs")
+    return hp
+
+
+def model_hyperparameters(hp: dict, algo: str, src: str = "config.yaml") -> dict:
+    """What :func:`agents.artifacts.load_model` rebuilds a model zip from: the policy name and the
+    algorithm's keyword arguments of a run's config (``lin_<x>`` schedules as functions)."""
+    return {"policy": hp.get("policy", ALGORITHMS[algo].policies[0]), **algo_kwargs(hp, algo, src)}
+
+
+@dataclass
+class LoadedRun:
+    """A run folder as loaded by :func:`load_run`."""
+
+    folder: Path
+    algo: str
+    """``ppo``, ``sac``, ``recurrent_ppo`` or ``ppo_lagrangian`` (:func:`run_algo`)."""
+    model: Any
+    """The SB3 model."""
+    vecnorm: NormalizationStats | None
+    """The observation statistics the model was trained with (None without normalisation)."""
+    config: dict[str, Any]
+    """The whole config.yaml ({} without one)."""
+    hyperparameters: dict[str, Any]
+    """The env id's section of config.yaml (:func:`run_hyperparameters`)."""
+    actor: SB3Actor
+    """The model acting on raw observations as in training (frame stack or delay-aware input, statistics)."""
+
+
+def load_run(run_dir: str | Path, model: str = "model.zip", device: str = "cpu") -> LoadedRun:
+    """Load ``model`` (``model.zip`` or ``best_model.zip``), its statistics and config.yaml from a run folder.
+
+    A folder with ``SHA256SUMS`` is verified first (a shipped folder must have one, covering the
+    model, the config and the statistics); a mismatch raises :class:`agents.artifacts.ChecksumError`.
+    The statistics are ``vecnormalize.npz`` (``best_vecnormalize.npz`` beside ``best_model.zip``);
+    a folder that has them only as SB3's ``vecnormalize.pkl`` is refused
+    (:class:`agents.artifacts.UnsafeFileError`, with the conversion command), and so are statistics
+    of another observation shape than the model's.
+    """
+    folder = Path(run_dir)
+    stats = "best_vecnormalize.npz" if model == "best_model.zip" else "vecnormalize.npz"
+    if (folder / CHECKSUM_FILE).exists() or is_shipped(folder):
+        required = (model, "config.yaml", *((stats,) if (folder / stats).exists() else ()))
+        verify_checksums(folder, required=required)
+    cfg_path = folder / "config.yaml"
+    config = (load_yaml_file(cfg_path) or {}) if cfg_path.exists() else {}
+    hp = run_hyperparameters(cfg_path) if cfg_path.exists() else {}
+    algo = run_algo(folder, config)
+    sb3 = load_model(folder / model, algo, hp=model_hyperparameters(hp, algo, str(folder)), device=device)
+    npz = folder / stats
+    vecnorm = None
+    if npz.exists():
+        vecnorm = NormalizationStats.load(npz)
+        if vecnorm.obs_mean.shape != sb3.observation_space.shape:
+            raise UnsafeFileError(
+                f"{npz}: statistics for observations of shape {vecnorm.obs_mean.shape}; "
+                f"the model takes {sb3.observation_space.shape}"
+            )
+    elif npz.with_suffix(".pkl").exists():
+        pkl = npz.with_suffix(".pkl")
+        raise UnsafeFileError(
+            f"{pkl} is a pickle (loading it can run code) and is not read; if you trust it, convert it once: "
+            f"python -m agents.artifacts convert {pkl} {npz}"
+        )
+    elif hp.get("normalize"):
+        raise FileNotFoundError(f"{npz} does not exist (config.yaml trains with normalize)")
+    history = input_history(config, int(sb3.action_space.shape[0]))
+    actor = SB3Actor(sb3, ALGORITHMS[algo].recurrent, vecnorm, history)
+    return LoadedRun(folder, algo, sb3, vecnorm, config, hp, actor)
+
+
 class LearnedPolicy(GroundPolicy):
     """A run folder of :mod:`agents.train` (model.zip, vecnormalize.npz, config.yaml) as a controller.
 
     It reads only ``view.obs`` (frames stacked as in training when the config stacks them)
-    and returns the raw env action. PPO, SAC or RecurrentPPO (:func:`run_algo`), loaded without
-    unpickling (:func:`agents.artifacts.load_model`); a RecurrentPPO policy carries its LSTM
-    state through the episode (:class:`SB3Actor`). The folder's ``SHA256SUMS`` is checked when
-    it has one.
+    and returns the raw env action. PPO, SAC or RecurrentPPO (:func:`run_algo`), loaded by
+    :func:`load_run` (checksums first, nothing unpickled); a RecurrentPPO policy carries its LSTM
+    state through the episode (:class:`SB3Actor`).
     """
 
     learned = True
 
     def __init__(self, run_dir: str | Path, model: str = "model.zip", name: str | None = None) -> None:
         super().__init__()
-        from agents.algorithms import ALGORITHMS
-        from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
-        from agents.policy import model_hyperparameters, run_hyperparameters
-
-        self.run_dir = Path(run_dir)
-        if (self.run_dir / CHECKSUM_FILE).exists():
-            verify_checksums(self.run_dir, required=(model, "config.yaml"))
-        cfg = {}
-        hp = {}
-        if (self.run_dir / "config.yaml").exists():
-            cfg = load_yaml_file(self.run_dir / "config.yaml") or {}
-            hp = run_hyperparameters(self.run_dir / "config.yaml")
-        self.algo = run_algo(self.run_dir, cfg)
-        spec = ALGORITHMS[self.algo]
-        mhp = model_hyperparameters(hp, self.algo, str(self.run_dir / "config.yaml"))
-        self.model = load_model(self.run_dir / model, self.algo, hp=mhp, device="cpu")
+        run = load_run(run_dir, model)
+        self.run_dir, self.algo, self.model, self.vecnorm = run.folder, run.algo, run.model, run.vecnorm
+        self.actor = run.actor
         self.name = name or f"{self.algo}:{self.run_dir.name}"
-        vecnorm = None
-        npz = self.run_dir / "vecnormalize.npz"
-        if npz.exists():
-            vecnorm = NormalizationStats.load(npz)
-        elif npz.with_suffix(".pkl").exists():
-            raise UnsafeFileError(
-                f"{npz.with_suffix('.pkl')} is a pickle and is not read; if you trust it, convert it once: "
-                f"python -m agents.artifacts convert {npz.with_suffix('.pkl')} {npz}"
-            )
-        self.vecnorm = vecnorm
-        self.stack, _ = frame_stack_of(cfg)
-        history = input_history(cfg, int(self.model.action_space.shape[0]))
-        self.actor = SB3Actor(self.model, spec.recurrent, vecnorm, history)
+        self.stack, _ = frame_stack_of(run.config)
 
     def reset(self, env=None) -> None:
         super().reset(env)

@@ -159,7 +159,8 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
 
     import yaml
 
-    from agents.train_config import load_config, load_warm_start
+    from agents.train import load_warm_start
+    from agents.train_config import load_config
 
     root = Path(__file__).resolve().parents[2] / "configs" / "ppo_lagrangian"
     env_id, hp, agent = load_config(root / f"{name}.yaml")

@@ -9,7 +9,7 @@ import pytest
 import yaml
 from pickle_payloads import Touch, poison_model
 
-import agents.policy as policy_mod
+import agents.controllers.learned as learned_mod
 from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_ppo, verify_checksums
 from agents.literals import LiteralError, parse_kwargs, parse_literal
 from agents.policy import DEFAULT_POLICY_DIR, PPOPolicy
@@ -168,7 +168,7 @@ def test_checksum_mismatch_is_refused(tmp_path, monkeypatch):
 def test_a_shipped_folder_without_checksums_is_refused(tmp_path, monkeypatch):
     folder = _policy_copy(tmp_path)
     (folder / "SHA256SUMS").unlink()
-    monkeypatch.setattr(policy_mod, "SHIPPED_POLICIES_DIR", folder.parent.resolve())
+    monkeypatch.setattr(learned_mod, "SHIPPED_POLICIES_DIR", folder.parent.resolve())
     with pytest.raises(ChecksumError, match="no SHA256SUMS"):
         PPOPolicy(folder)
 

@@ -17,6 +17,7 @@ import pytest
 
 from agents import policy as policy_module
 from agents.artifacts import ChecksumError, NormalizationStats, UnsafeFileError, load_model, verify_checksums
+from agents.controllers import learned as learned_mod
 from mdep_env.safe_io import UnsafeInputError, check_zip, load_npz, read_bytes, read_zip_member, regular_file
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -180,6 +181,6 @@ def test_a_symlinked_folder_under_the_shipped_policies_must_carry_checksums(tmp_
     elsewhere = _policy_folder(tmp_path)
     (elsewhere / "SHA256SUMS").unlink()  # no checksums: a shipped folder is refused without them
     (shipped / "mine").symlink_to(elsewhere, target_is_directory=True)
-    monkeypatch.setattr(policy_module, "SHIPPED_POLICIES_DIR", shipped.resolve())
+    monkeypatch.setattr(learned_mod, "SHIPPED_POLICIES_DIR", shipped.resolve())
     with pytest.raises(ChecksumError, match="no SHA256SUMS"):
         policy_module.PPOPolicy(shipped / "mine")
