@@ -66,8 +66,8 @@ def env_facts(env_id: str) -> dict:
     from gymnasium.envs.registration import registry
 
     import mdep_env  # noqa: F401
+    from mdep_env.core.constants import C_M_S
     from mdep_env.envs.tasks import TASKS
-    from mdep_env.physics.constants import C_M_S
 
     env = gym.make(env_id)
     _, info = env.reset(seed=0)

@@ -245,3 +245,15 @@ def test_graph_sees_dotted_strings_and_config_wrappers() -> None:
     names = _imported(tree, "mdep_env.cli")
     assert {"mdep_env.optics.design", "agents.wrappers.Thing"} <= names
     assert "agents.wrappers.ResidualFeedbackWrapper" in import_graph()[CONFIG_LOADER]
+
+
+OLD_PATHS = ("mdep_env.physics.constants", "mdep_env.physics.mirrors")
+"""Re-exports of mdep_env.core kept one release for code outside the project (docs/architecture.md)."""
+# edited by another helper this session (the kernel's split, the batched env): they move to core with it
+OLD_PATH_USERS_PENDING = {"mdep_env.physics.kernel", "mdep_env.envs.batched"}
+
+
+def test_the_project_imports_core_not_the_old_paths() -> None:
+    graph = import_graph()
+    users = {m for m, names in graph.items() if m not in OLD_PATHS for d in names if d.startswith(OLD_PATHS)}
+    assert users == OLD_PATH_USERS_PENDING

@@ -41,12 +41,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mdep_env.core.constants import C_M_S
+from mdep_env.core.mirrors import BandMirror, ConstantMirror, Mirror
 from mdep_env.physics import kernel as K
 from mdep_env.physics.budget import check_budget, max_reflectance, piecewise_constant
-from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.diffraction import MODES
 from mdep_env.physics.first_compile import compile_notice
-from mdep_env.physics.mirrors import BandMirror, ConstantMirror, Mirror
 from mdep_env.physics.progress import Progress, ProgressWatcher
 from mdep_env.scenario import Scenario, load_scenario
 
