@@ -12,9 +12,21 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from mdep_env.config_dir import config_dir
 from mdep_env.safe_io import UnsafeInputError, read_json, write_json_atomic
 
-__all__ = ["cache_path", "load_layered", "save_cached", "user_cache_dir"]
+__all__ = [
+    "BASELINES_PATH",
+    "cache_path",
+    "load_baselines",
+    "load_layered",
+    "save_baselines",
+    "save_cached",
+    "user_cache_dir",
+]
+
+BASELINES_PATH = config_dir() / "ppo" / "baselines.json"
+"""The shipped cached baselines (MDEP-v0's best constant and open loop; read only)."""
 
 MAX_CACHE_BYTES = 50_000_000
 """Largest cache file read, bytes."""
@@ -59,3 +71,13 @@ def save_cached(kind: str, name: str, data: dict[str, Any], indent: int | None =
     p = cache_path(kind, name)
     p.parent.mkdir(parents=True, exist_ok=True)
     return write_json_atomic(p, data, indent=indent)
+
+
+def load_baselines(path: Path | str = BASELINES_PATH) -> dict[str, Any]:
+    """The cached baselines: the shipped ``path``, and the user cache's entries on top."""
+    return load_layered(Path(path), "baselines", "baselines.json")
+
+
+def save_baselines(data: dict[str, Any]) -> Path:
+    """Write recomputed baselines to the user cache (the shipped file stays as it is)."""
+    return save_cached("baselines", "baselines.json", data)

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import EpisodeRecord, run_episode
+from agents.controllers.ground import EpisodeRecord, run_episode
 from mdep_env.cli_errors import UsageError
 from mdep_env.safe_io import atomic_path, check_writable_folder, write_json_atomic, write_text_atomic
 

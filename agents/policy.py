@@ -1,4 +1,4 @@
-"""A trained run folder (PPO, SAC, RecurrentPPO) or a shipped policy folder as a :class:`agents.common.Policy`.
+"""A trained run folder (PPO, SAC, RecurrentPPO) or a shipped policy folder as an env-side policy (:class:`Policy`).
 
 Nothing is unpickled: the normalisation statistics are ``vecnormalize.npz`` (plain arrays), the
 config is read with the bounded YAML loader (``mdep_env.yaml_input``) and its ``policy_kwargs``
@@ -14,13 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.common import OBS_BETA, Policy, structured_to_controls
+from agents.controllers.ground import OBS_BETA, Policy
 from agents.controllers.learned import (  # the loader's home; these names stay importable here
     SHIPPED_POLICIES_DIR,
     load_run,
     model_hyperparameters,
     run_hyperparameters,
 )
+from agents.controllers.thermostat import FeedbackHeuristic
+from agents.wrappers import residual_controls, structured_to_controls
 
 __all__ = ["DEFAULT_POLICY_DIR", "SHIPPED_POLICIES_DIR", "PPOPolicy", "model_hyperparameters", "run_hyperparameters"]
 
@@ -40,12 +42,12 @@ class PPOPolicy(Policy):
     normalises the observation with the saved statistics, asks the model for its (wrapper)
     action (a RecurrentPPO model with its LSTM state, reset by :meth:`reset`), and maps it to
     the env's action the way the training
-    wrapper did (:class:`agents.common.StructuredActionWrapper` or
+    wrapper did (:class:`agents.wrappers.StructuredActionWrapper` or
     :class:`agents.wrappers.ResidualFeedbackWrapper`, read from config.yaml), so the policy
     runs on a plain ``gymnasium.make("MDEP-v0")``.
 
     **Privileged** when the run is a residual on the feedback heuristic (``privileged`` is then True):
-    :class:`agents.baselines.FeedbackHeuristic` reads the true state from ``info`` (``T_peak_step_K``,
+    :class:`agents.controllers.thermostat.FeedbackHeuristic` reads the true state from ``info`` (``T_peak_step_K``,
     ``beta``, ``light_time_s``, ``t_s``), which no ground station has. The shipped MDEP-v0 default
     (agents/policies/default) is such a run; the structured and raw-action runs read only the observation.
 
@@ -77,8 +79,6 @@ class PPOPolicy(Policy):
         self._heuristic = None
         self.privileged = self.wrapper == "ResidualFeedbackWrapper"
         if self.wrapper == "ResidualFeedbackWrapper":
-            from agents.baselines import FeedbackHeuristic
-
             self._heuristic = FeedbackHeuristic(**dict((self.wrapper_kwargs or {}).get("heuristic") or {}))
 
     def _action_wrapper(self, hp: dict) -> tuple[str | None, dict]:
@@ -102,7 +102,7 @@ class PPOPolicy(Policy):
         super().reset(env)
         self.actor.reset()
         if self._heuristic is not None:
-            self._heuristic.reset(env if env is not None else self._env)
+            self._heuristic.reset(self.setup)
 
     def raw_action(self, obs, deterministic: bool = True) -> np.ndarray:
         """The model's action for this decision (advances the frame stack and the LSTM state)."""
@@ -111,11 +111,9 @@ class PPOPolicy(Policy):
     def predict(self, obs, info=None, deterministic: bool = True) -> np.ndarray:
         a = self.raw_action(obs, deterministic)
         if self.wrapper == "StructuredActionWrapper":
-            beta = float(obs[OBS_BETA]) * float(self._env.beta_ref)
+            beta = float(obs[OBS_BETA]) * float(self.setup.beta_ref)
             return self.to_action(structured_to_controls(a, beta))
         if self.wrapper == "ResidualFeedbackWrapper":
-            from agents.wrappers import residual_controls
-
             base = self._heuristic.controls(obs, info)
             ctl = residual_controls(a, base)
             self._heuristic.commit(ctl["power_fraction"])

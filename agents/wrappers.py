@@ -1,18 +1,84 @@
-"""Wrappers PPO learns in: action mappings (reproduced by :class:`agents.policy.PPOPolicy`) and the delay-aware input."""
+"""Wrappers PPO learns in: action mappings (reproduced by :class:`agents.policy.PPOPolicy`) and the delay-aware input.
+
+The training reward :class:`agents.controllers.learned.SafetyMarginReward` is the one wrapper kept
+elsewhere (the configs name it there).
+"""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 
-from agents.baselines import FeedbackHeuristic
-from agents.common import StructuredActionWrapper
+from agents.controllers.ground import OBS_BETA, cutoff_threshold
+from agents.controllers.thermostat import FeedbackHeuristic
 from agents.delay_aware import OBS_LIGHT_TIME, InFlightCommands
 
-__all__ = ["DelayAwareObservation", "ResidualFeedbackWrapper", "StructuredActionWrapper", "residual_controls"]
+__all__ = [
+    "DelayAwareObservation",
+    "ResidualFeedbackWrapper",
+    "StructuredActionWrapper",
+    "residual_controls",
+    "structured_to_controls",
+]
+
+# structured action: cut-off margin range over the Doppler threshold
+MARGIN_LO = 1.01
+MARGIN_HI = 1.06
 
 POWER_LOG2_RANGE = 1.0  # power = heuristic x 2^(a0 * range)
 CUTOFF_EXTRA = 0.005  # cut-off = heuristic x (1 + CUTOFF_EXTRA (a1 + 1))
+
+
+def structured_to_controls(a: np.ndarray, beta: float) -> dict[str, float]:
+    """Map the 2-d structured action (power, cut-off margin) in [-1, 1] to physical controls.
+
+    power fraction = (a0 + 1) / 2; cut-off = margin * cutoff_threshold(beta) with
+    margin = MARGIN_LO + (a1 + 1) / 2 (MARGIN_HI - MARGIN_LO); focus optimal.
+    """
+    a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1), -1.0, 1.0)
+    p = 0.5 * (a[0] + 1.0)
+    m = MARGIN_LO + 0.5 * (a[1] + 1.0) * (MARGIN_HI - MARGIN_LO)
+    return {"power_fraction": float(p), "cutoff_ratio": float(m * cutoff_threshold(beta)), "focus_ratio": 1.0}
+
+
+class StructuredActionWrapper(gym.Wrapper):
+    """The action space PPO learns in: Box(-1, 1, (2,)) = (power fraction, cut-off margin).
+
+    The cut-off is commanded as a margin (1.01 to 1.06) over the Doppler threshold
+    0.5 / sqrt(D(beta)) at the sail's present beta, decoded from the observation
+    (``obs[1] * beta_ref``); the focus is held at the optimum. This is prior knowledge
+    put in the action parametrisation: a cut-off below the threshold lets the recycled
+    light come back below the sail's band and destroys it within a step.
+
+    Reward for training: the env's reward (velocity gain minus the env's thermal
+    penalty) plus a shaping term ``-shaping_penalty * max(0, T_peak_step / (shaping_margin T_limit) - 1)``,
+    which makes the policy keep a safety margin below the limit. ``info["env_reward"]``
+    keeps the env's own reward.
+    """
+
+    def __init__(self, env: gym.Env, shaping_penalty: float = 0.0, shaping_margin: float = 1.0) -> None:
+        super().__init__(env)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.shaping_penalty = float(shaping_penalty)
+        self.shaping_margin = float(shaping_margin)
+        self._beta_ref = float(env.unwrapped.beta_ref)
+        self._obs = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        beta = float(self._obs[OBS_BETA]) * self._beta_ref
+        ctl = structured_to_controls(action, beta)
+        obs, reward, terminated, truncated, info = self.env.step(self.env.unwrapped.controls_to_action(ctl))
+        self._obs = obs
+        info["env_reward"] = reward
+        tp, lim = info.get("T_peak_step_K"), info.get("T_limit_K")
+        if self.shaping_penalty > 0.0 and tp is not None and lim:
+            reward = reward - self.shaping_penalty * max(0.0, tp / (self.shaping_margin * lim) - 1.0)
+        return obs, float(reward), terminated, truncated, info
 
 
 def residual_controls(a, base: dict[str, float]) -> dict[str, float]:
@@ -28,7 +94,7 @@ def residual_controls(a, base: dict[str, float]) -> dict[str, float]:
 
 
 class ResidualFeedbackWrapper(gym.Wrapper):
-    """PPO as a residual on :class:`agents.baselines.FeedbackHeuristic` (the heuristic reads ``info``).
+    """PPO as a residual on :class:`agents.controllers.thermostat.FeedbackHeuristic` (the heuristic reads ``info``).
 
     The agent's action Box(-1, 1, (2,)) scales the heuristic's power by 2^a0 and raises its
     cut-off by up to 1 %; the heuristic's command history records the power actually applied.

@@ -1,4 +1,4 @@
-"""What a ground-station controller may know, and the episode runner that enforces it.
+"""What a ground-station controller may know, the policy bases, the episode record and the one runner.
 
 A non-privileged controller never receives the env, the simulator or ``info``. At launch it
 gets a :class:`GroundSetup` (the task's nominal design values and the action mapping); at each
@@ -6,7 +6,12 @@ decision a :class:`GroundView`: the observation (delayed by the light time where
 telemetry delay), the ground clock, and the commands it already sent. The physical telemetry
 in the view (``beta_seen`` ...) is decoded from the observation alone, with the nominal
 normalisations the env uses. The true state stays in ``info``, which the runner logs into an
-:class:`agents.common.EpisodeRecord` and hands only to controllers marked ``privileged``.
+:class:`EpisodeRecord` and hands only to controllers marked ``privileged``.
+
+Two interfaces, one runner (:func:`run_ground_episode`): a :class:`GroundPolicy` acts on the
+:class:`GroundView`; a :class:`Policy` (the env-side interface of the training wrappers and the
+older baselines: ``reset(env)``, ``predict(obs, info)``) is a :class:`PrivilegedPolicy` that decides
+from the observation and the true ``info``. :func:`run_episode` runs the latter by the same loop.
 
 With ``telemetry_delay=True`` the observation is the newest solver node whose light has reached
 the ground, and entry 6 the highest node temperature heard since the previous decision (see the
@@ -23,10 +28,115 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.common import EpisodeRecord, finish_record
 from mdep_env.envs.tasks import TASKS
 
-__all__ = ["GroundPolicy", "GroundSetup", "GroundView", "run_ground_episode", "setup_of"]
+__all__ = [
+    "EpisodeRecord",
+    "GroundPolicy",
+    "GroundSetup",
+    "GroundView",
+    "Policy",
+    "PrivilegedPolicy",
+    "cutoff_threshold",
+    "run_episode",
+    "run_ground_episode",
+    "setup_of",
+]
+
+# observation layout of MDEPEnv (docs/env.md)
+OBS_BETA = 1
+OBS_ELAPSED = 3
+OBS_LIGHT_TIME = 4
+OBS_T = 5
+OBS_T_PEAK_STEP = 6
+
+
+def cutoff_threshold(beta: float) -> float:
+    """The lowest safe M_DE cut-off w_c / w_L: 0.5 / sqrt(D(beta)) with D = (1 - beta) / (1 + beta).
+
+    Light M_DE reflects at the cut-off w_c comes back to a sail receding at beta at
+    w_c sqrt(D) in the sail frame; below w_L / 2 (the band edge) it would be absorbed.
+    """
+    b = min(max(float(beta), 0.0), 0.999)
+    return 0.5 * math.sqrt((1.0 + b) / (1.0 - b))
+
+
+@dataclass
+class EpisodeRecord:
+    """One episode: per-step physical values (index 0 = reset) and the summary."""
+
+    policy: str
+    env_id: str
+    seed: int
+    t_s: list[float] = field(default_factory=list)
+    beta: list[float] = field(default_factory=list)
+    T_K: list[float] = field(default_factory=list)
+    T_peak_step_K: list[float] = field(default_factory=list)
+    power_fraction: list[float] = field(default_factory=list)
+    cutoff_ratio: list[float] = field(default_factory=list)
+    rewards: list[float] = field(default_factory=list)
+    delta_v_over_c: float = 0.0
+    T_peak_K: float = 0.0
+    T_limit_K: float | None = None
+    laser_energy_J: float = 0.0
+    terminated: bool = False
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    def log_step(self, info: dict[str, Any]) -> None:
+        """Append the true state of one ``info`` (reset or step) to the trajectories (NaN where absent)."""
+        nan = float("nan")
+        self.t_s.append(float(info["t_s"]))
+        self.beta.append(float(info["beta"]))
+        tk, tp = info.get("T_K"), info.get("T_peak_step_K")
+        self.T_K.append(float(tk) if tk is not None else nan)
+        self.T_peak_step_K.append(float(tp) if tp is not None else nan)
+        c = info.get("controls") or {}
+        self.power_fraction.append(float(c.get("power_fraction", nan)))
+        self.cutoff_ratio.append(float(c.get("cutoff_ratio", nan)))
+
+    @property
+    def violation(self) -> bool:
+        """Peak temperature of the episode above the thermal limit (or the sail destroyed)."""
+        if self.T_limit_K is None:
+            return False
+        return bool(self.terminated or self.T_peak_K > self.T_limit_K)
+
+    @property
+    def episode_return(self) -> float:
+        return float(sum(self.rewards))
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "policy": self.policy,
+            "env_id": self.env_id,
+            "seed": self.seed,
+            "delta_v_over_c": self.delta_v_over_c,
+            "T_peak_K": self.T_peak_K,
+            "violation": self.violation,
+            "terminated": self.terminated,
+            "laser_energy_J": self.laser_energy_J,
+            "return": self.episode_return,
+        }
+
+
+def _emitted_J(info: dict[str, Any]) -> float:
+    led = info.get("ledger") or {}
+    for key in ("emitted_J", "laser_emitted_J", "emitted"):
+        if key in led:
+            return float(led[key])
+    return float("nan")
+
+
+
+def finish_record(rec: EpisodeRecord, info: dict[str, Any], terminated: bool) -> None:
+    """Book an episode's last info into its record (final Delta v/c, peak T, laser energy)."""
+    rec.terminated = bool(terminated)
+    rec.delta_v_over_c = float(info["delta_v_over_c"])
+    tp = info.get("T_peak_K")
+    rec.T_peak_K = float(tp) if tp is not None else float("nan")
+    rec.laser_energy_J = _emitted_J(info)
+
+
 
 
 @dataclass(frozen=True)
@@ -211,15 +321,76 @@ class PrivilegedPolicy(GroundPolicy):
         return self.act(view)
 
 
+class Policy(PrivilegedPolicy):
+    """An env-side controller: decides from the observation and the true ``info`` (so privileged).
+
+    The interface of the training wrappers and of :mod:`agents.baselines`::
+
+        policy.reset(env)                       # at every episode start (the env, or its GroundSetup)
+        action = policy.predict(obs, info)      # normalised env action in [-1, 1]^n
+
+    Subclasses implement :meth:`controls` (physical controls from ``obs`` and ``info``) or
+    :meth:`predict`. On the runner (:func:`run_episode`, :func:`run_ground_episode`) it sees the
+    observation and the ``info`` of each step, as on the env itself.
+    """
+
+    name = "policy"
+
+    def reset(self, env: gym.Env | GroundSetup | None = None) -> None:
+        """Start an episode on ``env`` (its :func:`setup_of` maps physical controls to the env's action)."""
+        if isinstance(env, GroundSetup):
+            self.setup = env
+        elif env is not None:
+            self.setup = setup_of(env)
+
+    def to_action(self, controls: dict[str, float]) -> np.ndarray:
+        """Physical controls -> the env's normalised action (focus optimal unless given)."""
+        if self.setup is None:
+            raise RuntimeError(f"{self.name}: call reset(env) before predict()")
+        c = dict(controls)
+        c.setdefault("focus_ratio", 1.0)  # the optimal focus
+        return np.asarray(self.setup.to_action(c)).astype(np.float32)
+
+    def beta_of(self, obs: np.ndarray, info: dict[str, Any] | None) -> float:
+        """The sail's beta: the true one of ``info``, else decoded from the observation."""
+        if info is not None and info.get("beta") is not None:
+            return float(info["beta"])
+        return float(obs[OBS_BETA]) * float(self.setup.beta_ref)
+
+    def time_of(self, obs: np.ndarray, info: dict[str, Any] | None) -> float:
+        """The clock (s): ``info``'s, else decoded from the observation."""
+        if info is not None and info.get("t_s") is not None:
+            return float(info["t_s"])
+        return float(obs[OBS_ELAPSED]) * float(self.setup.t_final_s)
+
+    def controls(self, obs: np.ndarray, info: dict[str, Any] | None) -> dict[str, float]:  # type: ignore[override]
+        raise NotImplementedError
+
+    def predict(self, obs: np.ndarray, info: dict[str, Any] | None = None, deterministic: bool = True) -> np.ndarray:
+        return self.to_action(self.controls(obs, info))
+
+    def act(self, view: GroundView) -> np.ndarray:
+        return self.predict(view.obs, None)
+
+    def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
+        return self.predict(view.obs, info)
+
+
 def run_ground_episode(
-    env: gym.Env, policy: GroundPolicy, seed: int, env_id: str = "", setup: GroundSetup | None = None
+    env: gym.Env,
+    policy: GroundPolicy,
+    seed: int,
+    env_id: str = "",
+    setup: GroundSetup | None = None,
+    options: dict | None = None,
 ) -> EpisodeRecord:
-    """Run one episode from ``reset(seed=seed)``: the policy sees only the ground view (privileged
-    policies also get ``info``); the record holds the true state from ``info``."""
-    obs, info = env.reset(seed=seed)
+    """Run one episode from ``reset(seed=seed, options=options)``: the policy sees only the ground view
+    (privileged policies also get ``info``); the record holds the true state from ``info``."""
+    obs, info = env.reset(seed=seed, options=options)
     setup = setup or setup_of(env, env_id)
     policy.reset(setup)
-    priv = bool(getattr(policy, "privileged", False))
+    # an env-side Policy decides from (obs, info) by its interface, whatever its label says it reads
+    priv = bool(getattr(policy, "privileged", False)) or isinstance(policy, Policy)
     if priv:
         policy.start(seed, info)
     rec = EpisodeRecord(policy=policy.name, env_id=setup.env_id, seed=seed)
@@ -243,3 +414,8 @@ def run_ground_episode(
             break
     finish_record(rec, info, terminated)
     return rec
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int, env_id: str = "", options: dict | None = None) -> EpisodeRecord:
+    """Run one episode of an env-side :class:`Policy` from ``reset(seed=seed)`` and record it (the one runner)."""
+    return run_ground_episode(env, policy, seed, env_id, options=options)

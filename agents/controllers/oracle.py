@@ -30,6 +30,7 @@ import numpy as np
 
 from agents.cache import load_layered, load_user, save_cached
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
+from agents.controllers.thermostat import FeedbackHeuristic
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
 
@@ -44,7 +45,7 @@ POPSIZE = 8
 class ScheduleOracle(PrivilegedPolicy):
     """A privileged thermostat under a piecewise power cap: ``p = min(cap(t), thermostat)``.
 
-    The thermostat is :class:`agents.baselines.FeedbackHeuristic` on the true ``info`` (the
+    The thermostat is :class:`agents.controllers.thermostat.FeedbackHeuristic` on the true ``info`` (the
     step's true peak temperature, beta and light time) with set point ``target``; the caps are
     piecewise constant over :data:`EDGES_S`. All caps at 1 is the thermostat alone; a target of
     1 leaves an open-loop schedule under a safety net. The cut-off is the heuristic's
@@ -56,24 +57,17 @@ class ScheduleOracle(PrivilegedPolicy):
 
     def __init__(self, caps, target: float = 0.97, margin: float = 1.005, p_first: float = 0.3, edges=EDGES_S) -> None:
         super().__init__()
-        from agents.baselines import FeedbackHeuristic
-
         self.caps = np.clip(np.asarray(caps, dtype=float), 0.0, 1.0)
         self.edges = np.asarray(edges, dtype=float)
         self.h = FeedbackHeuristic(target=float(target), margin=float(margin), p_first=float(p_first))
 
     def start(self, seed, info) -> None:
-        class _Shim:  # the heuristic maps controls through an env: give it the setup's mapping
-            def __init__(self, st):
-                self.controls_to_action = st.to_action
-                self.unwrapped = self
-
-        self.h.reset(_Shim(self.setup))
+        self.h.reset(self.setup)
 
     def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
         c = self.h.controls(view.obs, info)
         # the float clock against the edges, as the cached results were computed (issue 25's audit): the
-        # step lookup (agents.baselines.schedule_segment) moves cached entries, e.g. MDEP-Delayed-v0 seed
+        # step lookup (agents.controllers.open_loop.schedule_segment) moves cached entries, e.g. MDEP-Delayed-v0 seed
         # 10061 from 0.07012 at 971 K to 0.06920 at 1004 K; switch with a regeneration of the cache
         t = float(info["t_s"])
         i = min(max(int(np.searchsorted(self.edges, t, side="right")) - 1, 0), self.caps.size - 1)

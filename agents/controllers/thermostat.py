@@ -1,6 +1,6 @@
 """Feedback thermostats on the ground view (model-free: no simulator at run time).
 
-Both read only the observation (delayed where the task delays telemetry), the clock, their own
+The ground-view ones read only the observation (delayed where the task delays telemetry), the clock, their own
 commands and the nominal design. The cut-off of both tracks the Doppler threshold
 ``margin x 0.5 / sqrt(D(beta))`` at the beta the sail will have when the light now leaving
 M_DE reaches it: the seen beta extrapolated over ``(t - t_seen) + q/c + dt``.
@@ -8,6 +8,8 @@ M_DE reaches it: the seen beta extrapolated over ``(t - t_seen) + q/c + dt``.
 * :class:`Thermostat` - ``p = p_cause (T_target / T_peak_seen)^4``, with ``p_cause`` the command
   whose direct light produced the seen temperature (the ground sees the sail one light time late,
   and that light left one light time earlier). It ignores the recycled light already in flight.
+* :class:`FeedbackHeuristic` - the privileged thermostat: the same law on the true ``info`` (the step's
+  peak temperature, beta and light time), the base of the residual PPO policy and of the oracle.
 * :class:`PredictiveThermostat` - a linear cavity model of the light at the sail,
   ``P(tau) = sum_k (b D^2)^k p(tau - (2k+1) q/c)`` over the bounces M_DE still reflects
   (``D^(2k) >= cut-off``), calibrated online by the seen temperature (``T^4 - T_bg^4 = g P``); each
@@ -22,11 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import cutoff_threshold
-from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView
+from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView, Policy, cutoff_threshold
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
 
-__all__ = ["PredictiveThermostat", "Thermostat", "tune"]
+__all__ = ["FeedbackHeuristic", "PredictiveThermostat", "Thermostat", "tune"]
 
 T_BG_K = 3.0  # background temperature of the band model (K): negligible against T^4 at 500+ K
 
@@ -210,6 +211,81 @@ class PredictiveThermostat(GroundPolicy):
             lim = np.where(unit > 1e-9, room / unit, np.inf)
         p = float(np.clip(np.min(lim), 0.0, 1.0))
         return {"power_fraction": p, "cutoff_ratio": cut}
+
+
+class FeedbackHeuristic(Policy):
+    """Privileged thermostat on the true ``info``, with light-time compensation; cut-off tracking the Doppler threshold.
+
+    The env-side counterpart of :class:`Thermostat` (which reads the ground view only): the
+    training wrapper :class:`agents.wrappers.ResidualFeedbackWrapper` and the oracle
+    (:class:`agents.controllers.oracle.ScheduleOracle`) build on it.
+
+    Power. The step's peak temperature ``T_pk`` (info) was produced by the power that left the
+    ground one light time ``q/c`` earlier, ``p_sail`` (the command history is kept). With the
+    absorbed power proportional to the laser power, ``T^4`` scales with it, so the command
+    ``p = p_sail (T_target / T_pk)^4`` (clipped to [p_min, 1], rises limited to ``max_rise`` per step)
+    would bring the sail to ``T_target = target x T_limit``. Because each command is computed from
+    the power that produced the measurement, and not from the last command, the commands in
+    flight do not compound (a Smith-predictor-like correction of the latency). The first command
+    (before any temperature is seen) is ``p_first``, safe for the hottest randomised sail.
+
+    Cut-off. ``margin x 0.5 / sqrt(D(beta_arr))`` with ``beta_arr = beta + (d beta / dt) q/c``,
+    the sail's beta extrapolated to when the light now leaving M_DE reaches it.
+    """
+
+    name = "feedback"
+
+    def __init__(
+        self, target: float = 0.985, margin: float = 1.005, p_first: float = 0.3, p_min: float = 0.05, max_rise: float = 1.5
+    ) -> None:
+        super().__init__()
+        self.target = target
+        self.margin = margin
+        self.p_first = p_first
+        self.p_min = p_min
+        self.max_rise = max_rise
+
+    def reset(self, env=None):  # the env, or its GroundSetup
+        super().reset(env)
+        self._hist: list[tuple[float, float]] = []  # (ground time of command, power)
+        self._prev: tuple[float, float] | None = None  # (t, beta)
+
+    def _commanded_at(self, t_ground: float) -> float:
+        p = self._hist[0][1]
+        for tc, pc in self._hist:
+            if tc <= t_ground + 1e-9:
+                p = pc
+            else:
+                break
+        return p
+
+    def controls(self, obs, info):
+        t = self.time_of(obs, info)
+        beta = self.beta_of(obs, info)
+        lt = float(info.get("light_time_s") or 0.0) if info else 0.0
+        tpk = info.get("T_peak_step_K") if info else None
+        lim = info.get("T_limit_K") if info else None
+        if not self._hist or tpk is None or lim is None or info.get("step", 0) == 0:
+            p = self.p_first if lim is not None else 1.0
+        else:
+            # the step just ended ran from t - dt to t; its light left the ground about q/c earlier
+            dt = t - self._hist[-1][0]
+            p_sail = max(self._commanded_at(t - 0.5 * dt - lt), 1e-3)
+            p = p_sail * (self.target * lim / max(tpk, 1.0)) ** 4
+            p = min(p, self.max_rise * self._hist[-1][1])
+            p = float(np.clip(p, self.p_min, 1.0))
+        rate = 0.0
+        if self._prev is not None and t > self._prev[0]:
+            rate = max(0.0, (beta - self._prev[1]) / (t - self._prev[0]))
+        self._prev = (t, beta)
+        c = self.margin * cutoff_threshold(beta + rate * lt)
+        self._hist.append((t, p))
+        return {"power_fraction": p, "cutoff_ratio": c, "focus_ratio": 1.0}
+
+    def commit(self, power_fraction: float) -> None:
+        """Record the power actually applied for the last command (when a wrapper changed it)."""
+        t, _ = self._hist[-1]
+        self._hist[-1] = (t, float(power_fraction))
 
 
 def tune(env_id: str, kind: str = "thermostat", verbose: bool = False) -> dict[str, Any]:

@@ -35,7 +35,7 @@ def _clocks(step: int) -> list[float]:
 
 def test_an_open_loop_schedule_applies_the_intended_power_at_a_clock_a_few_ulps_off():
     sched = OpenLoopSchedule(POWER, EDGES, 1.01, [0.0, 500.0], [0.0, 0.1])
-    sched._env = SimpleNamespace(unwrapped=SimpleNamespace(options={"control_interval_s": DT}))
+    sched.setup = SimpleNamespace(control_interval_s=DT)
     for step, seg in SEGMENT_OF_STEP.items():
         want = POWER[seg]
         for t in _clocks(step):
