@@ -331,6 +331,44 @@ class _Front:
     fading: int = 0  # successive levels at which no component >= level carried light
 
 
+def _sail_on(v: tuple[float, float]) -> tuple[bool, bool]:
+    """The branch of the sail's (R_S, A_S): which of them is non-zero."""
+    return (v[0] > 0.0, v[1] > 0.0)
+
+
+class _Branches:
+    """The piecewise factors of one evaluation: their raw branches, recorded or held (see :meth:`_Solver.evaluate`)."""
+
+    def __init__(self, record: dict | None, frozen: dict | None, solver: _Solver) -> None:
+        self.record, self.frozen, self.solver = record, frozen, solver
+        self.raw: list = []
+
+    def factor(self, key, func, *args, on_of=lambda v: v > 0.0):
+        val = func(*args)
+        on = on_of(val)
+        self.raw.append(on)
+        if self.record is not None:
+            self.record[key] = (args, on)
+        elif self.frozen is not None:
+            rec = self.frozen.get(key)
+            if rec is not None and rec[1] != on:
+                val = func(*rec[0])
+        return val
+
+    def decide(self, key, value: bool) -> bool:
+        self.raw.append(value)
+        if self.record is not None:
+            self.record[key] = (None, value)
+        elif self.frozen is not None and key in self.frozen:
+            return self.frozen[key][1]
+        return value
+
+    def ground_time(self, key, x: float, position: int) -> float:
+        if self.frozen is not None and self.solver.breaks and key in self.frozen:
+            return self.solver.clamp_ground_time(x, self.frozen[key][0][position])
+        return x
+
+
 class _Solver:
     def __init__(self, *, mass_kg, q0_m, beta0, t_final_s, omega_L_rad_s, laser_power_W, sail_RA,
                  ground_R, f_up, f_down, k, delay, dt_s, round_trip_fraction, power_tol, ground_breaks_s,
@@ -429,7 +467,7 @@ class _Solver:
         """All rates at sail time t with sail state (q, beta); components 0..n_eval-1.
 
         Piecewise factors (laser, mirrors, diffraction, tolerance drops) go through
-        ``factor``/``decide`` below. With ``record`` the branch (on/off) and argument of each
+        :class:`_Branches`. With ``record`` the branch (on/off) and argument of each
         is stored: that is done at the first stage of a step, and defines the step's *modes*.
         With ``frozen`` (the other stages of the step), a factor found on the other branch
         than recorded is evaluated at its recorded argument, a drop decision is the
@@ -441,37 +479,16 @@ class _Solver:
         t, q, beta = float(t), float(q), float(beta)
         if n_eval is None:
             n_eval = self.n_eval()
+        branches = _Branches(record, frozen, self)
+        s_list, q_list, b_list = self._chain(t, q, beta, n_eval)
+        D_list = [doppler(b) for b in b_list]
         sink_index = self.n_created if self.sink else -1
-        raw: list = []
+        comps = [self._component(j, s_list, q_list, D_list, sink_index, branches) for j in range(len(s_list))]
+        deriv, force, absorbed_sail = self._rates(t, q, beta, D_list[0], comps, branches)
+        return _Evaluation(deriv, comps, force, D_list[0] ** (self.k - 1) * absorbed_sail, tuple(branches.raw))
 
-        def factor(key, func, *args, on_of=lambda v: v > 0.0):
-            val = func(*args)
-            on = on_of(val)
-            raw.append(on)
-            if record is not None:
-                record[key] = (args, on)
-            elif frozen is not None:
-                rec = frozen.get(key)
-                if rec is not None and rec[1] != on:
-                    val = func(*rec[0])
-            return val
-
-        def decide(key, value: bool) -> bool:
-            raw.append(value)
-            if record is not None:
-                record[key] = (None, value)
-            elif frozen is not None and key in frozen:
-                return frozen[key][1]
-            return value
-
-        def ground_time(key, x: float, position: int) -> float:
-            if frozen is not None and self.breaks and key in frozen:
-                return self.clamp_ground_time(x, frozen[key][0][position])
-            return x
-
-        sail_on = lambda v: (v[0] > 0.0, v[1] > 0.0)  # noqa: E731
-
-        # Backward chain of times s_0 = t, s_l = tau(s_{l-1}); component j uses s_0..s_j.
+    def _chain(self, t: float, q: float, beta: float, n_eval: int) -> tuple[list[float], list[float], list[float]]:
+        """Backward chain of times s_0 = t, s_l = tau(s_{l-1}) and the sail's q, beta there; component j uses s_0..s_j."""
         s_list, q_list, b_list = [t], [q], [beta]
         while len(s_list) < n_eval:
             tau = self.tau(s_list[-1], q_list[-1], b_list[-1])
@@ -481,48 +498,47 @@ class _Solver:
             s_list.append(tau)
             q_list.append(qt)
             b_list.append(bt)
-        D_list = [doppler(b) for b in b_list]
+        return s_list, q_list, b_list
 
-        comps: list[_Component] = []
-        for j in range(len(s_list)):
-            # The light of component j at t was laser light arriving at s_j, emitted at t_e;
-            # follow it forward through j reflections on the sail and j on M_DE.
-            t_e = ground_time(("PL", j), s_list[j] - q_list[j] / C, 0)
-            PL = float(factor(("PL", j), self.P_L, t_e))
-            w = self.wL
-            gain_up = 1.0  # gain of the beam arriving at the current level, before F_up
-            alive = True  # False once this light was dropped, or a factor was zero, upstream
-            dropped = False
-            gain = 0.0
-            for level in range(j, -1, -1):
-                idx = j - level  # component index of this light at s_level
-                if alive:
-                    t_g = ground_time(("FU", j, level), s_list[level] - q_list[level] / C, 2)
-                    gain = gain_up * factor(("FU", j, level), self.f_up, q_list[level], w, t_g)
-                    dropped = decide(("drop", j, level),
-                                     idx == sink_index or (self.P_thr > 0.0 and PL * gain < self.P_thr))
-                if level == 0:
-                    break
-                # Reflection on the sail at s_level, then on M_DE at t_m.
-                D = D_list[level]
-                w_in = w
-                w = D * w
-                if alive and not dropped:  # a dropped light was booked when it arrived there
-                    R_S, _ = factor(("RS", j, level), self.sail_RA, math.sqrt(D) * w_in, on_of=sail_on)
-                    F_dn = factor(("FD", j, level), self.f_down, q_list[level], w)
-                    t_m = ground_time(("RDE", j, level), s_list[level] + q_list[level] / C, 1)
-                    R_DE = factor(("RDE", j, level), self.ground_R, w, t_m)
-                    gain_up = gain * R_S * D**self.k * F_dn * R_DE
-                    alive = gain_up > 0.0
-                else:
-                    alive = False
+    def _component(self, j: int, s_list: list[float], q_list: list[float], D_list: list[float], sink_index: int,
+                   br: _Branches) -> _Component:
+        """Component j at s_0: laser light that arrived at s_j, followed through j reflections on the sail and j on M_DE."""
+        t_e = br.ground_time(("PL", j), s_list[j] - q_list[j] / C, 0)
+        PL = float(br.factor(("PL", j), self.P_L, t_e))
+        w = self.wL
+        gain_up = 1.0  # gain of the beam arriving at the current level, before F_up
+        alive = True  # False once this light was dropped, or a factor was zero, upstream
+        dropped = False
+        gain = 0.0
+        for level in range(j, -1, -1):
+            idx = j - level  # component index of this light at s_level
             if alive:
-                comps.append(_Component(j, w, PL * gain_up, PL * gain, gain, dropped))
+                t_g = br.ground_time(("FU", j, level), s_list[level] - q_list[level] / C, 2)
+                gain = gain_up * br.factor(("FU", j, level), self.f_up, q_list[level], w, t_g)
+                dropped = br.decide(("drop", j, level),
+                                    idx == sink_index or (self.P_thr > 0.0 and PL * gain < self.P_thr))
+            if level == 0:
+                break
+            # Reflection on the sail at s_level, then on M_DE at t_m.
+            D = D_list[level]
+            w_in = w
+            w = D * w
+            if alive and not dropped:  # a dropped light was booked when it arrived there
+                R_S, _ = br.factor(("RS", j, level), self.sail_RA, math.sqrt(D) * w_in, on_of=_sail_on)
+                F_dn = br.factor(("FD", j, level), self.f_down, q_list[level], w)
+                t_m = br.ground_time(("RDE", j, level), s_list[level] + q_list[level] / C, 1)
+                R_DE = br.factor(("RDE", j, level), self.ground_R, w, t_m)
+                gain_up = gain * R_S * D**self.k * F_dn * R_DE
+                alive = gain_up > 0.0
             else:
-                comps.append(_Component(j, w, 0.0, 0.0, 0.0, False))
+                alive = False
+        if alive:
+            return _Component(j, w, PL * gain_up, PL * gain, gain, dropped)
+        return _Component(j, w, 0.0, 0.0, 0.0, False)
 
-        # Rates at the sail.
-        D = D_list[0]
+    def _rates(self, t: float, q: float, beta: float, D: float, comps: list[_Component],
+               br: _Branches) -> tuple[np.ndarray, float, float]:
+        """The rates at the sail (the state's derivative), the force (N) and sum_i A_S P_i (W)."""
         sqD = math.sqrt(D)
         force_sum = absorbed = absorbed_sail = trans = spill = drop = 0.0
         l_spill = l_thru = up = 0.0
@@ -534,16 +550,16 @@ class _Solver:
                 continue
             if comp.P == 0.0:
                 continue
-            R_S, A_S = factor(("RSA", j), self.sail_RA, sqD * comp.omega, on_of=sail_on)
+            R_S, A_S = br.factor(("RSA", j), self.sail_RA, sqD * comp.omega, on_of=_sail_on)
             force_sum += (2.0 * R_S + A_S) * comp.P
             absorbed += A_S * D * comp.P
             absorbed_sail += A_S * comp.P
             trans += (1.0 - R_S - A_S) * (1.0 - beta) * comp.P
             P_down = R_S * D**self.k * comp.P
             w_next = D * comp.omega
-            F_dn = factor(("FD0", j), self.f_down, q, w_next)
-            t_m = ground_time(("RDE0", j), t + q / C, 1)
-            R_DE = factor(("RDE0", j), self.ground_R, w_next, t_m)
+            F_dn = br.factor(("FD0", j), self.f_down, q, w_next)
+            t_m = br.ground_time(("RDE0", j), t + q / C, 1)
+            R_DE = br.factor(("RDE0", j), self.ground_R, w_next, t_m)
             l_spill += P_down * (1.0 - F_dn) * (1.0 + beta)
             l_thru += P_down * F_dn * (1.0 - R_DE) * (1.0 + beta)
             up += P_down * F_dn * R_DE * (1.0 + beta)
@@ -560,7 +576,7 @@ class _Solver:
         deriv[ILSPILL] = l_spill
         deriv[ILTHRU] = l_thru
         deriv[IUP] = up
-        return _Evaluation(deriv, comps, force, D ** (self.k - 1) * absorbed_sail, tuple(raw))
+        return deriv, force, absorbed_sail
 
     # ------------------------------------------------------------------ RK4
     def nominal_step(self, q: float) -> float:
@@ -673,56 +689,102 @@ def reference_launch(
                 laser_power_W=laser_power_W, sail_RA=sail_RA, ground_R=ground_R, f_up=f_up, f_down=f_down,
                 k=k, delay=delay, dt_s=dt_s, round_trip_fraction=round_trip_fraction, power_tol=power_tol,
                 ground_breaks_s=ground_breaks_s, laser_power_max_W=laser_power_max_W)
-    T = s.T
-    hist = s.hist
-    t = 0.0
-    y = hist.y[0].copy()
+    march = _March(s)
+    march.run()
+    ledger = _ledger(s, march.y)
+    n = s.hist.n
+    return ReferenceResult(
+        t_s=s.hist.t[:n].copy(),
+        q_m=s.hist.y[:n, IQ].copy(),
+        beta=s.hist.y[:n, IB].copy(),
+        components=march.node_comps,
+        arrival_times_s=np.array(march.arrival_times[: s.n_created]),
+        force_N=np.array(march.node_force),
+        absorbed_power_sail_W=np.array(march.node_abs),
+        **ledger,
+        n_created=s.n_created,
+        n_alive=sum(1 for P, _ in march.node_comps[-1] if P > 0.0),
+        sink_front_s=march.sink_front[0] if march.sink_front else float("nan"),
+        event_times_s=np.array(march.event_times),
+        n_steps=march.n_steps,
+        n_evaluations=s.n_evals,
+        runtime_s=time.perf_counter() - wall,
+        components_at=_components_at(s),
+    )
 
-    # Component 0 is created at t = 0 if the laser light reaches the sail at all.
-    e0 = s.evaluate(s.offset(0.0, s.scale), y[IQ], y[IB], n_eval=1)
-    if e0.comps and e0.comps[0].gain > 0.0:
-        s.n_created = 1
-    else:
-        s.sink = True
-    arrival_times = [0.0]
 
-    fronts: list[_Front] = []
-    if s.n_created == 1:
-        fronts.append(_Front("succ", 0.0, s.q0, level=1, creates=1))
-    for b in s.breaks:
-        if b > -s.q0 / C:
-            fronts.append(_Front("ground_arr", b, level=0))
-        if b > s.q0 / C:
-            fronts.append(_Front("ground_dep", b, level=0))
-    event_times: list[float] = []
-    sink_front: list[float] = []
+class _March:
+    """The march of :func:`reference_launch` from t = 0 to t_final: RK4 steps that land on every
+    front (where the right-hand side is not smooth) and stop at every switch, and the outputs at the nodes."""
 
-    node_comps: list[list[tuple[float, float]]] = []
-    node_force: list[float] = []
-    node_abs: list[float] = []
-    n_steps = 0
-    start_offset = 0.0
+    def __init__(self, s: _Solver) -> None:
+        self.s = s
+        self.t = 0.0
+        self.y = s.hist.y[0].copy()
+        self.arrival_times = [0.0]
+        self.fronts: list[_Front] = []
+        self.event_times: list[float] = []
+        self.sink_front: list[float] = []
+        self.node_comps: list[list[tuple[float, float]]] = []
+        self.node_force: list[float] = []
+        self.node_abs: list[float] = []
+        self.n_steps = 0
+        self.start_offset = 0.0
+        self.last_modes: dict | None = None
 
-    def reached(f: _Front, t_now: float, y_now: np.ndarray) -> bool:
-        g, dg = s.g_front(f, t_now, y_now[IQ], y_now[IB])
-        return g >= -1e-14 * max(abs(t_now), s.scale) * max(dg, 1e-300)
+    def run(self) -> None:
+        """March to t_final; the outputs at the last node are left limits (the branch of the last step)."""
+        s, T = self.s, self.s.T
+        self._start()
+        while T - self.t > 1e-13 * T:
+            # Fronts that the current node already stands on.
+            for f in [f for f in self.fronts if self._reached(f, self.t, self.y)]:
+                self.fronts.remove(f)
+                self._process_front(f, self.t, self.y)
+            trial = s.step(self.t, self.y, min(s.nominal_step(float(self.y[IQ])), T - self.t), self.start_offset)
+            trial, landing = self._land_on_front(trial)
+            trial, switched = self._stop_at_switch(trial)
+            self._accept(trial, None if switched else landing, switched)
+        last_eval = s.evaluate(self.t, self.y[IQ], self.y[IB], frozen=self.last_modes)
+        self._book_node(last_eval)
 
-    def process_front(f: _Front, t_now: float, y_now: np.ndarray) -> None:
+    def _start(self) -> None:
+        """Component 0 is created at t = 0 if the laser light reaches the sail at all; the fronts of the ground breaks."""
+        s, y = self.s, self.y
+        e0 = s.evaluate(s.offset(0.0, s.scale), y[IQ], y[IB], n_eval=1)
+        if e0.comps and e0.comps[0].gain > 0.0:
+            s.n_created = 1
+        else:
+            s.sink = True
+        if s.n_created == 1:
+            self.fronts.append(_Front("succ", 0.0, s.q0, level=1, creates=1))
+        for b in s.breaks:
+            if b > -s.q0 / C:
+                self.fronts.append(_Front("ground_arr", b, level=0))
+            if b > s.q0 / C:
+                self.fronts.append(_Front("ground_dep", b, level=0))
+
+    def _reached(self, f: _Front, t_now: float, y_now: np.ndarray) -> bool:
+        g, dg = self.s.g_front(f, t_now, y_now[IQ], y_now[IB])
+        return g >= -1e-14 * max(abs(t_now), self.s.scale) * max(dg, 1e-300)
+
+    def _process_front(self, f: _Front, t_now: float, y_now: np.ndarray) -> None:
         """Book that the solver stands on front f; schedule what follows from it."""
+        s = self.s
         if f.creates >= 0:
             i = f.creates
             e = s.evaluate(t_now + s.offset(t_now, s.scale), y_now[IQ], y_now[IB], n_eval=i + 1)
             comp = e.comps[i] if len(e.comps) > i else None
             if comp is not None and comp.gain > 0.0 and comp.gain >= s.power_tol:
                 s.n_created = i + 1
-                arrival_times.append(t_now)
-                fronts.append(_Front("succ", t_now, y_now[IQ], level=1, creates=i + 1))
+                self.arrival_times.append(t_now)
+                self.fronts.append(_Front("succ", t_now, y_now[IQ], level=1, creates=i + 1))
                 return
             # Not created: component i becomes the sink and the arrival chain ends. The kink
             # that the arrival of component i-1 put into beta keeps coming back, at level 2, 3, ...
             s.sink = True
-            sink_front.append(t_now)
-            process_front(_Front("succ", t_now, y_now[IQ], level=1), t_now, y_now)
+            self.sink_front.append(t_now)
+            self._process_front(_Front("succ", t_now, y_now[IQ], level=1), t_now, y_now)
             return
         if f.kind == "ground_dep":
             return  # only the ledger rates jump there; nothing comes back from it
@@ -741,20 +803,14 @@ def reference_launch(
             fading = 0 if carried else f.fading + 1
             if fading > 2:
                 return
-        fronts.append(_Front("succ", t_now, y_now[IQ], level=f.level + 1, fading=fading))
+        self.fronts.append(_Front("succ", t_now, y_now[IQ], level=f.level + 1, fading=fading))
 
-    while T - t > 1e-13 * T:
-        # Fronts that the current node already stands on.
-        for f in [f for f in fronts if reached(f, t, y)]:
-            fronts.remove(f)
-            process_front(f, t, y)
-
-        trial = s.step(t, y, min(s.nominal_step(float(y[IQ])), T - t), start_offset)
-
-        # 1. The earliest front inside the trial step: land on it by Newton on the step length.
+    def _land_on_front(self, trial: _Trial) -> tuple[_Trial, _Front | None]:
+        """The earliest front inside the trial step: land on it by Newton on the step length."""
+        s, t, y = self.s, self.t, self.y
         landing: _Front | None = None
         t_hit = t + trial.h
-        for f in fronts:
+        for f in self.fronts:
             if s.g_front(f, t + trial.h, trial.y1[IQ], trial.y1[IB])[0] < 0.0:
                 continue  # not reached within this step
 
@@ -767,20 +823,23 @@ def reference_launch(
         if landing is not None:
             t_star = t_hit
             for _ in range(30):
-                trial = s.step(t, y, t_star - t, start_offset)
+                trial = s.step(t, y, t_star - t, self.start_offset)
                 g, dg = s.g_front_newton(landing, t_star, trial.y1, trial.e_end.deriv[IB])
                 if abs(g / dg) <= 2e-15 * abs(t_star):
                     break
                 t_star = t_star - g / dg
+        return trial, landing
 
-        # 2. A component switching on or off inside the step: locate it by bisection, stop there.
+    def _stop_at_switch(self, trial: _Trial) -> tuple[_Trial, bool]:
+        """A component switching on or off inside the step: locate it by bisection, stop there."""
+        s, t, y = self.s, self.t, self.y
         switched = False
         for _ in range(8):
             ind_start = trial.e1.indicator
             if trial.e_end.indicator == ind_start:
                 break
             eps = s.offset(t, trial.h)
-            lo, hi = t + max(eps, start_offset), t + trial.h - eps
+            lo, hi = t + max(eps, self.start_offset), t + trial.h - eps
             if hi - lo <= 4.0 * eps:
                 break
             while hi - lo > 2.0 * eps:
@@ -790,40 +849,41 @@ def reference_launch(
                 else:
                     hi = mid
             # the end stages, at t + h - eps = lo, still see the old state
-            trial = s.step(t, y, lo + eps - t, start_offset)
-            landing = None
+            trial = s.step(t, y, lo + eps - t, self.start_offset)
             switched = True
+        return trial, switched
 
-        # Accept the step. Outputs at the node t itself, on the branch the step took.
-        e_node = s.evaluate(t, y[IQ], y[IB], frozen=trial.modes)
-        hist.append(t + trial.h, trial.y1, trial.e1.deriv, trial.e_end.deriv)
-        node_comps.append([(c_.P, c_.omega) for c_ in e_node.comps if c_.index < s.n_created])
-        node_force.append(e_node.force)
-        node_abs.append(e_node.absorbed_sail)
-        n_steps += 1
-        t = t + trial.h
-        y = trial.y1
-        start_offset = 0.0
+    def _book_node(self, e: _Evaluation) -> None:
+        self.node_comps.append([(c_.P, c_.omega) for c_ in e.comps if c_.index < self.s.n_created])
+        self.node_force.append(e.force)
+        self.node_abs.append(e.absorbed_sail)
+
+    def _accept(self, trial: _Trial, landing: _Front | None, switched: bool) -> None:
+        """Accept the step; the outputs at the node t itself, on the branch the step took."""
+        s = self.s
+        e_node = s.evaluate(self.t, self.y[IQ], self.y[IB], frozen=trial.modes)
+        s.hist.append(self.t + trial.h, trial.y1, trial.e1.deriv, trial.e_end.deriv)
+        self._book_node(e_node)
+        self.n_steps += 1
+        self.t = self.t + trial.h
+        self.y = trial.y1
+        self.start_offset = 0.0
         if switched:
-            start_offset = 3.0 * s.offset(t, s.scale)
+            self.start_offset = 3.0 * s.offset(self.t, s.scale)
             # A retaken step can stop a hair (~1e-9 s) before the switch, which is then found
             # again: one event, and one chain of successors, per switch.
-            if not event_times or t - event_times[-1] > 1e-6 * s.scale:
-                event_times.append(t)
-                fronts.append(_Front("succ", t, y[IQ], level=1))
+            if not self.event_times or self.t - self.event_times[-1] > 1e-6 * s.scale:
+                self.event_times.append(self.t)
+                self.fronts.append(_Front("succ", self.t, self.y[IQ], level=1))
         elif landing is not None:
-            fronts.remove(landing)
-            process_front(landing, t, y)
-        last_modes = trial.modes
+            self.fronts.remove(landing)
+            self._process_front(landing, self.t, self.y)
+        self.last_modes = trial.modes
 
-    # Outputs at the last node: left limits (the branch of the last step).
-    last_eval = s.evaluate(t, y[IQ], y[IB], frozen=last_modes)
-    node_comps.append([(c_.P, c_.omega) for c_ in last_eval.comps if c_.index < s.n_created])
-    node_force.append(last_eval.force)
-    node_abs.append(last_eval.absorbed_sail)
 
-    # ---------------------------------------------------------- the ledger
-    y_T = y
+def _ledger(s: _Solver, y_T: np.ndarray) -> dict[str, float]:
+    """The energy ledger at t_final (J), the ReferenceResult fields of the same names (see :func:`reference_launch`)."""
+    T, hist = s.T, s.hist
     q_T = float(y_T[IQ])
     pts = [b for b in s.breaks if -s.q0 / C < b < T]
     emitted = _integrate(s.P_L, -s.q0 / C, T, pts)
@@ -858,48 +918,36 @@ def reference_launch(
     kinetic0 = gamma_minus_1(s.beta0) * s.M * C**2
     booked = (kinetic - kinetic0 + y_T[IABS] + y_T[ITRANS] + y_T[ISPILL] + left_ground + y_T[IDROP]
               + in_flight)
+    return {
+        "emitted_J": emitted,
+        "kinetic_J": kinetic,
+        "work_J": float(y_T[IWORK]),
+        "absorbed_J": float(y_T[IABS]),
+        "transmitted_J": float(y_T[ITRANS]),
+        "spilled_sail_J": float(y_T[ISPILL]),
+        "left_ground_J": left_ground,
+        "spilled_ground_J": spilled_ground,
+        "dropped_J": float(y_T[IDROP]),
+        "in_flight_J": in_flight,
+        "in_flight_laser_J": in_flight_laser,
+        "in_flight_up_J": in_flight_up,
+        "in_flight_down_J": in_flight_down,
+        "ledger_residual_J": emitted - booked,
+    }
 
+
+def _components_at(s: _Solver) -> Callable[[float], list[tuple[float, float]]]:
+    """components_at(t) -> [(P_i, omega_i), ...] at any sail time of the final history (the delay chain recomputed)."""
     n_final = s.n_eval()
 
     def components_at(tt: float) -> list[tuple[float, float]]:
-        if not 0.0 <= tt <= T:
+        if not 0.0 <= tt <= s.T:
             raise ValueError("components_at: t outside [0, t_final]")
-        qq, _, bb = hist.q_beta(tt)
+        qq, _, bb = s.hist.q_beta(tt)
         e = s.evaluate(tt, qq, bb, n_eval=n_final)
         return [(c_.P, c_.omega) for c_ in e.comps if c_.index < s.n_created]
 
-    n = hist.n
-    return ReferenceResult(
-        t_s=hist.t[:n].copy(),
-        q_m=hist.y[:n, IQ].copy(),
-        beta=hist.y[:n, IB].copy(),
-        components=node_comps,
-        arrival_times_s=np.array(arrival_times[: s.n_created]),
-        force_N=np.array(node_force),
-        absorbed_power_sail_W=np.array(node_abs),
-        emitted_J=emitted,
-        kinetic_J=kinetic,
-        work_J=float(y_T[IWORK]),
-        absorbed_J=float(y_T[IABS]),
-        transmitted_J=float(y_T[ITRANS]),
-        spilled_sail_J=float(y_T[ISPILL]),
-        left_ground_J=left_ground,
-        spilled_ground_J=spilled_ground,
-        dropped_J=float(y_T[IDROP]),
-        in_flight_J=in_flight,
-        in_flight_laser_J=in_flight_laser,
-        in_flight_up_J=in_flight_up,
-        in_flight_down_J=in_flight_down,
-        ledger_residual_J=emitted - booked,
-        n_created=s.n_created,
-        n_alive=sum(1 for P, _ in node_comps[-1] if P > 0.0),
-        sink_front_s=sink_front[0] if sink_front else float("nan"),
-        event_times_s=np.array(event_times),
-        n_steps=n_steps,
-        n_evaluations=s.n_evals,
-        runtime_s=time.perf_counter() - wall,
-        components_at=components_at,
-    )
+    return components_at
 
 
 def _integrate(f: Callable[[float], float], a: float, b: float, points: Sequence[float]) -> float:
