@@ -33,6 +33,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,7 @@ import numpy as np
 import yaml
 
 from agents import warm_start
-from agents.algorithms import ALGORITHMS, check_policy_kwargs
+from agents.algorithms import ALGORITHMS, Algorithm, check_policy_kwargs
 from agents.artifacts import (
     ChecksumError,
     NormalizationStats,
@@ -300,21 +301,103 @@ def train(
         ``stopped`` (by ``report``), ``time_limit`` (``max_minutes``) or ``failed`` (an exception,
         re-raised after saving).
     """
-    import torch
-    from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecNormalize
+    import mdep_env  # noqa: F401  (registers the ids)
 
-    import mdep_env  # noqa: F401
-    from agents.callbacks import (
-        AtomicEvalCallback,
-        CheckpointSaver,
-        ProgressLines,
-        ReportHook,
-        SaveStatsOnBest,
-        SignalStop,
-        WallClockLimit,
-    )
+    # 1. settings: the config, with the call's overrides, checked before anything is written
+    st = _settings(config, env_id, seed, n_timesteps, vec_env, checkpoint_minutes, max_minutes, progress, progress_bar)
+    # 2. resume: the checkpoint, its statistics and its run's evaluations, read before anything is written
+    res = _resume_point(resume, st)
+    run_dir = _run_folder(out, res, config)
+    check_writable_folder(run_dir)
+    lock = RunLock(run_dir).acquire()
+    run = _Run(run_dir)
+    # what a setup that fails must leave as it found (everything, until --force removed the old run)
+    existed = {name for name in RUN_ARTIFACTS if (run_dir / name).exists()}
+    learning = False
+    try:
+        existed = _take_folder(run_dir, res, force)
+        # 3. build: the envs, the model (new or resumed), the warm start, the logger and config.yaml
+        _build(run, st, res, config, verbose, tensorboard)
+        # 4. callbacks: signals, checkpoints, evaluation, reports, progress, the wall-clock limit
+        cbs = _callbacks(run, st, res, report, report_every_steps, progress_every_steps, progress_every_s, max_minutes)
+        cbs.extend(callbacks or [])
+        _write_start_meta(run, st, res)
+        learning = True
+        # 5. learn, then 6. save (model, statistics, meta.json) whatever stopped the learning
+        _learn(run, st, res, cbs, handle_signals)
+        plot_learning_curve(
+            run_dir, f"{st.spec.class_name} on {st.env_id}: {run.model.num_timesteps} steps, {run.wall / 60:.1f} min"
+        )
+        if verbose and run.status != "interrupted":
+            print(f"run folder: {run_dir}  ({run.status}: {run.steps} steps in {run.wall:.1f} s, "
+                  f"{run.steps / max(run.wall, 1e-9):.0f} steps/s)")
+        return run_dir
+    except BaseException:
+        if not learning:
+            remove_new_artifacts(run_dir, existed)  # a setup that failed leaves no half-seeded folder
+        raise
+    finally:
+        for e in (run.venv, run.eval_env):
+            if e is not None:
+                e.close()
+        lock.release()
 
+
+@dataclass
+class _Settings:
+    """What one training uses: the config's sections with the call's overrides, checked."""
+
+    config: str | Path | dict[str, Any]
+    env_id: str
+    hp: dict[str, Any]
+    agent: dict[str, Any]
+    spec: Algorithm
+    kw: dict[str, Any]  # the algorithm's keyword arguments
+    policy: str
+    normalize: dict[str, Any] | None  # VecNormalize's keyword arguments (None: no normalisation)
+    warm: warm_start.WarmStart | None
+    mode: str  # progress display
+    seed: int
+    total: int  # env steps, the resumed ones included
+    n_envs: int
+
+
+@dataclass
+class _Resume:
+    """The checkpoint a run continues from."""
+
+    ckpt: Path
+    stats_path: Path | None
+    history: dict[str, np.ndarray] | None  # the run's evaluations.npz
+    old_meta: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class _Run:
+    """A training's state as its steps build it (closed by :func:`train` whatever happens)."""
+
+    run_dir: Path
+    venv: Any = None
+    eval_env: Any = None
+    model: Any = None
+    done: int = 0  # env steps before this run
+    replayed: int | None = None
+    warm_meta: dict[str, Any] | None = None
+    stopper: Any = None
+    saver: Any = None
+    ev_cb: Any = None
+    hook: Any = None
+    limit: Any = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    segment: dict[str, Any] = field(default_factory=dict)
+    status: str = "failed"
+    wall: float = 0.0
+    steps: int = 0
+
+
+def _settings(config, env_id, seed, n_timesteps, vec_env, checkpoint_minutes, max_minutes, progress,
+              progress_bar) -> _Settings:
+    """Load and check the config, apply the call's overrides (each checked: one line naming it)."""
     env_id, hp, agent = load_config(config, env_id)
     if vec_env is not None:
         agent["vec_env"] = vec_env
@@ -333,9 +416,6 @@ def train(
     if max_minutes is not None and not max_minutes > 0:
         raise ConfigError(f"max_minutes = {max_minutes} must be > 0")
     mode = _progress_mode(progress, progress_bar)
-    seed = int(agent["seed"])
-    total = int(hp["n_timesteps"])
-    n_envs = int(hp["n_envs"])
     nk = normalize_kwargs(hp)
     spec = ALGORITHMS[agent["algo"]]
     warm = load_warm_start(config, spec.name)
@@ -346,220 +426,248 @@ def train(
         check_policy_kwargs(spec, policy, kw.get("policy_kwargs") or {}, where)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
+    return _Settings(config, env_id, hp, agent, spec, kw, policy, nk, warm, mode, int(agent["seed"]),
+                     int(hp["n_timesteps"]), int(hp["n_envs"]))
 
-    ckpt = None
-    if resume is not None:
-        ckpt = Path(resume)
-        if not ckpt.is_file():
-            raise FileNotFoundError(f"--resume {ckpt}: no such checkpoint file")
-        stats_path = checkpoint_stats(ckpt) if nk is not None else None
-        # read before anything is written: a truncated history fails here with one line
-        history = read_evaluations(run_of_checkpoint(ckpt) / "evaluations.npz")
+
+def _resume_point(resume: str | Path | None, st: _Settings) -> _Resume | None:
+    """The checkpoint to continue from, its statistics and its run's evaluations (a truncated history fails here)."""
+    if resume is None:
+        return None
+    ckpt = Path(resume)
+    if not ckpt.is_file():
+        raise FileNotFoundError(f"--resume {ckpt}: no such checkpoint file")
+    stats_path = checkpoint_stats(ckpt) if st.normalize is not None else None
+    history = read_evaluations(run_of_checkpoint(ckpt) / "evaluations.npz")
+    return _Resume(ckpt, stats_path, history)
+
+
+def _run_folder(out: str | Path | None, res: _Resume | None, config) -> Path:
+    """``out``; else the resumed checkpoint's run folder; else ``runs/<config>-<time>``."""
     if out is not None:
-        run_dir = Path(out)
-    elif ckpt is not None:
-        run_dir = run_of_checkpoint(ckpt)
-    else:
-        stem = Path(config).stem if not isinstance(config, dict) else "run"
-        run_dir = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+        return Path(out)
+    if res is not None:
+        return run_of_checkpoint(res.ckpt)
+    stem = Path(config).stem if not isinstance(config, dict) else "run"
+    return Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
 
-    check_writable_folder(run_dir)
-    lock = RunLock(run_dir).acquire()
-    venv = eval_env = None
-    # what a setup that fails must leave as it found (everything, until --force removed the old run)
+
+def _take_folder(run_dir: Path, res: _Resume | None, force: bool) -> set[str]:
+    """Clear a previous run (with ``force``) or refuse; copy a resumed run's history in. Returns what existed."""
+    prev = previous_run(run_dir)
+    same_run = res is not None and run_of_checkpoint(res.ckpt).resolve() == run_dir.resolve()
+    if prev is not None and not same_run:
+        if not force:
+            hint = f"--resume {latest_model(run_dir)} to continue it, " if res is None else ""
+            raise RunFolderError(
+                f"run folder {run_dir} holds a run ({prev}, meta.json); "
+                f"use {hint}--force to overwrite it, or another --out"
+            )
+        clear_previous_run(run_dir)
     existed = {name for name in RUN_ARTIFACTS if (run_dir / name).exists()}
-    learning = False
-    try:
-        prev = previous_run(run_dir)
-        same_run = ckpt is not None and run_of_checkpoint(ckpt).resolve() == run_dir.resolve()
-        if prev is not None and not same_run:
-            if not force:
-                hint = f"--resume {latest_model(run_dir)} to continue it, " if ckpt is None else ""
-                raise RunFolderError(
-                    f"run folder {run_dir} holds a run ({prev}, meta.json); "
-                    f"use {hint}--force to overwrite it, or another --out"
-                )
-            clear_previous_run(run_dir)
-        existed = {name for name in RUN_ARTIFACTS if (run_dir / name).exists()}
-        if ckpt is not None and not same_run:
-            copy_history(run_of_checkpoint(ckpt), run_dir)
-        append = ckpt is not None
-        old_meta = _read_meta(run_of_checkpoint(ckpt)) if append else {}
-        (run_dir / "monitor").mkdir(exist_ok=True)
-        torch.set_num_threads(1)
-        set_random_seed(seed)
+    if res is not None and not same_run:
+        copy_history(run_of_checkpoint(res.ckpt), run_dir)
+    if res is not None:
+        res.old_meta = _read_meta(run_of_checkpoint(res.ckpt))
+    (run_dir / "monitor").mkdir(exist_ok=True)
+    return existed
 
-        venv = make_env(
-            env_id, n_envs, seed, hp, agent["vec_env"], monitor_file=run_dir / "monitor" / "vec", append_monitor=append
-        )
-        eval_id = agent["eval_env"] or env_id
-        # SB3 syncs VecNormalize statistics layer by layer: the eval env has the same layers (VecMonitor).
-        # Seeded in the selection range (1,000 up): training-time evaluations never see held-out launches.
-        eval_env = make_env(eval_id, 1, SELECTION_SEED_0 + seed, hp, "dummy")
-        if nk is not None:
-            if ckpt is not None:
-                venv = NormalizationStats.load(stats_path).wrap(venv, training=True)
-            else:
-                venv = VecNormalize(venv, **nk)
-            eval_env = VecNormalize(
-                eval_env,
-                training=False,
-                norm_obs=nk.get("norm_obs", True),
-                norm_reward=False,
-                clip_obs=nk.get("clip_obs", 10.0),
-            )
-        verbose = int(verbose)
-        replayed = None
-        if ckpt is not None:
-            model = load_model(ckpt, spec.name, env=venv, hp={"policy": policy, **kw}, device=agent["device"])
-            done = int(model.num_timesteps)
-            if spec.off_policy:
-                replayed = _resume_replay_buffer(model, ckpt)
+
+def _build(run: _Run, st: _Settings, res: _Resume | None, config, verbose: int, tensorboard: bool) -> None:
+    """The training and evaluation envs, the model (new or resumed), the warm start, the logger, config.yaml."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)
+    set_random_seed(st.seed)
+    append = res is not None
+    run.venv = make_env(
+        st.env_id, st.n_envs, st.seed, st.hp, st.agent["vec_env"], monitor_file=run.run_dir / "monitor" / "vec",
+        append_monitor=append,
+    )
+    eval_id = st.agent["eval_env"] or st.env_id
+    # SB3 syncs VecNormalize statistics layer by layer: the eval env has the same layers (VecMonitor).
+    # Seeded in the selection range (1,000 up): training-time evaluations never see held-out launches.
+    run.eval_env = make_env(eval_id, 1, SELECTION_SEED_0 + st.seed, st.hp, "dummy")
+    nk = st.normalize
+    if nk is not None:
+        if res is not None:
+            run.venv = NormalizationStats.load(res.stats_path).wrap(run.venv, training=True)
         else:
-            model = spec.cls()(policy, venv, seed=seed, device=agent["device"], verbose=min(verbose, 1), **kw)
-            done = 0
-        warm_meta = None
-        if warm is not None:
-            if ckpt is None:
-                warm_meta = warm_start.apply(model, venv if nk is not None else None, warm, str(config))
-            else:
-                warm_start.reattach(model, warm)
-        model.set_logger(_make_logger(run_dir, verbose, tensorboard, append))
-
-        used = {env_id: copy.deepcopy(hp), "agents": dict(agent)}
-        used["agents"]["resumed_from"] = str(ckpt) if ckpt else None
-        if warm is not None:
-            used["warm_start"] = warm.to_dict()
-        write_text_atomic(run_dir / "config.yaml", yaml.safe_dump(used, sort_keys=False))
-
-        stopper = SignalStop()
-        saver = CheckpointSaver(
-            run_dir / "checkpoints",
-            venv if nk is not None else None,
-            agent["checkpoint_freq"],
-            60.0 * agent["checkpoint_minutes"] if agent["checkpoint_minutes"] else None,
+            run.venv = VecNormalize(run.venv, **nk)
+        run.eval_env = VecNormalize(
+            run.eval_env,
+            training=False,
+            norm_obs=nk.get("norm_obs", True),
+            norm_reward=False,
+            clip_obs=nk.get("clip_obs", 10.0),
         )
-        if int(agent["eval_freq"]) > total - done:
-            print(f"agents.train: warning: agents.eval_freq = {int(agent['eval_freq'])} env steps exceeds this run's "
-                  f"training budget of {total - done} steps: no evaluation will run (no evaluations.npz, no "
-                  f"best_model.zip); allowed eval_freq <= {total - done} for one", file=sys.stderr, flush=True)
-        ev_cb = AtomicEvalCallback(
-            eval_env,
-            n_eval_episodes=int(agent["n_eval_episodes"]),
-            eval_freq=max(1, int(agent["eval_freq"]) // n_envs),
-            log_path=str(run_dir),
-            best_model_save_path=str(run_dir),
-            callback_on_new_best=SaveStatsOnBest(venv, run_dir / "best_vecnormalize.npz") if nk is not None else None,
-            deterministic=True,
-            verbose=0,
-        )
-        if append:
-            _seed_eval_history(ev_cb, history, int(agent["n_eval_episodes"]), run_dir)
-        cbs = [stopper, saver, ev_cb]
-        hook = ReportHook(report, total, ev_cb, report_every_steps) if report is not None else None
-        if hook is not None:
-            cbs.append(hook)
-        if mode == "lines":
-            cbs.append(ProgressLines(total, progress_every_steps, progress_every_s))
-        limit = WallClockLimit(60.0 * float(max_minutes)) if max_minutes else None
-        if limit is not None:
-            cbs.append(limit)
-        cbs.extend(callbacks or [])
+    verbose = int(verbose)
+    spec, device = st.spec, st.agent["device"]
+    if res is not None:
+        run.model = load_model(res.ckpt, spec.name, env=run.venv, hp={"policy": st.policy, **st.kw}, device=device)
+        run.done = int(run.model.num_timesteps)
+        if spec.off_policy:
+            run.replayed = _resume_replay_buffer(run.model, res.ckpt)
+    else:
+        run.model = spec.cls()(st.policy, run.venv, seed=st.seed, device=device, verbose=min(verbose, 1), **st.kw)
+    if st.warm is not None:
+        if res is None:
+            run.warm_meta = warm_start.apply(run.model, run.venv if nk is not None else None, st.warm, str(config))
+        else:
+            warm_start.reattach(run.model, st.warm)
+    run.model.set_logger(_make_logger(run.run_dir, verbose, tensorboard, append))
 
-        segment = {
-            "started": time.strftime("%Y-%m-%d %H:%M:%S"),
-            "timesteps_start": done,
-            "resumed_from": str(ckpt) if ckpt else None,
-        }
-        if spec.off_policy and ckpt is not None:
-            segment["replay_buffer_transitions_restored"] = replayed or 0
-        meta = _meta(env_id, eval_id, hp, agent, n_envs, seed, torch.get_num_threads())
-        meta.update(
-            status="running",
-            pid=os.getpid(),
-            timesteps=done,
-            resumed_from=str(ckpt) if ckpt else None,
-            segments=[*old_meta.get("segments", []), segment],
-        )
-        if warm_meta is not None:
-            meta["warm_start"] = warm_meta
-        write_json_atomic(run_dir / "meta.json", meta)
-        learning = True
+    used = {st.env_id: copy.deepcopy(st.hp), "agents": dict(st.agent)}
+    used["agents"]["resumed_from"] = str(res.ckpt) if res else None
+    if st.warm is not None:
+        used["warm_start"] = st.warm.to_dict()
+    write_text_atomic(run.run_dir / "config.yaml", yaml.safe_dump(used, sort_keys=False))
 
-        status, error, save_error = "failed", None, None
-        t0 = time.time()
-        if handle_signals:
-            stopper.install()
-        try:
-            model.learn(
-                max(0, total - done),
-                callback=cbs,
-                progress_bar=mode == "bar",
-                reset_num_timesteps=ckpt is None,
-                tb_log_name=spec.name,
-            )
-            status = "finished"
-        except KeyboardInterrupt:  # a second signal, or Ctrl-C with handle_signals=False
-            status = "interrupted"
-            stopper.received = stopper.received or 2
-        except BaseException as exc:
-            error = f"{type(exc).__name__}: {exc}"
-            raise
-        finally:
-            stopper.defer()
-            wall = time.time() - t0
-            if stopper.received is not None:
-                status = "interrupted"
-            elif hook is not None and hook.stopped:
-                status = "stopped"
-            elif limit is not None and limit.reached:
-                status = "time_limit"
-            try:
-                _save_run(model, venv if nk is not None else None, run_dir)
-            except Exception as exc:  # noqa: BLE001 - recorded in meta.json, then raised below
-                save_error, status = exc, "failed"
-                error = error or f"saving the run: {type(exc).__name__}: {exc}"
-            steps = int(model.num_timesteps) - done
-            segment.update(
-                ended=time.strftime("%Y-%m-%d %H:%M:%S"),
-                timesteps_end=int(model.num_timesteps),
-                wall_time_s=wall,
-                status=status,
-            )
-            meta.update(
-                status=status,
-                signal=stopper.signal_name,
-                error=error,
-                timesteps=int(model.num_timesteps),
-                timesteps_this_run=steps,
-                total_timesteps=total,
-                wall_time_s=wall,
-                steps_per_s=steps / wall if wall > 0 else None,
-                finished=time.strftime("%Y-%m-%d %H:%M:%S"),
-                eval_timesteps=[int(t) for t in ev_cb.evaluations_timesteps],
-                eval_return_mean=[float(np.mean(r)) for r in ev_cb.evaluations_results],
-                best_eval_return_mean=float(ev_cb.best_mean_reward) if ev_cb.evaluations_results else None,
-                checkpoints=[str(p) for p in saver.saved],
-            )
-            meta.pop("pid", None)
-            write_json_atomic(run_dir / "meta.json", meta)
-            model.logger.close()
-            stopper.restore()
-        if save_error is not None:
-            raise save_error
-        plot_learning_curve(run_dir, f"{spec.class_name} on {env_id}: {model.num_timesteps} steps, {wall / 60:.1f} min")
-        if verbose and status != "interrupted":
-            print(f"run folder: {run_dir}  ({status}: {steps} steps in {wall:.1f} s, {steps / max(wall, 1e-9):.0f} steps/s)")
-        return run_dir
-    except BaseException:
-        if not learning:
-            remove_new_artifacts(run_dir, existed)  # a setup that failed leaves no half-seeded folder
+
+def _callbacks(run: _Run, st: _Settings, res: _Resume | None, report, report_every_steps, progress_every_steps,
+               progress_every_s, max_minutes) -> list:
+    """The SB3 callbacks of a run: signals, checkpoints, evaluation (best model), reports, progress, time limit."""
+    from agents.callbacks import (
+        AtomicEvalCallback,
+        CheckpointSaver,
+        ProgressLines,
+        ReportHook,
+        SaveStatsOnBest,
+        SignalStop,
+        WallClockLimit,
+    )
+
+    agent, total, run_dir = st.agent, st.total, run.run_dir
+    norm = run.venv if st.normalize is not None else None
+    run.stopper = SignalStop()
+    minutes = agent["checkpoint_minutes"]
+    run.saver = CheckpointSaver(run_dir / "checkpoints", norm, agent["checkpoint_freq"], 60.0 * minutes if minutes else None)
+    if int(agent["eval_freq"]) > total - run.done:
+        print(f"agents.train: warning: agents.eval_freq = {int(agent['eval_freq'])} env steps exceeds this run's "
+              f"training budget of {total - run.done} steps: no evaluation will run (no evaluations.npz, no "
+              f"best_model.zip); allowed eval_freq <= {total - run.done} for one", file=sys.stderr, flush=True)
+    run.ev_cb = AtomicEvalCallback(
+        run.eval_env,
+        n_eval_episodes=int(agent["n_eval_episodes"]),
+        eval_freq=max(1, int(agent["eval_freq"]) // st.n_envs),
+        log_path=str(run_dir),
+        best_model_save_path=str(run_dir),
+        callback_on_new_best=SaveStatsOnBest(run.venv, run_dir / "best_vecnormalize.npz") if norm is not None else None,
+        deterministic=True,
+        verbose=0,
+    )
+    if res is not None:
+        _seed_eval_history(run.ev_cb, res.history, int(agent["n_eval_episodes"]), run_dir)
+    cbs = [run.stopper, run.saver, run.ev_cb]
+    run.hook = ReportHook(report, total, run.ev_cb, report_every_steps) if report is not None else None
+    if run.hook is not None:
+        cbs.append(run.hook)
+    if st.mode == "lines":
+        cbs.append(ProgressLines(total, progress_every_steps, progress_every_s))
+    run.limit = WallClockLimit(60.0 * float(max_minutes)) if max_minutes else None
+    if run.limit is not None:
+        cbs.append(run.limit)
+    return cbs
+
+
+def _write_start_meta(run: _Run, st: _Settings, res: _Resume | None) -> None:
+    """meta.json at the start: the run's settings, ``status: running`` and this segment."""
+    import torch
+
+    ckpt = res.ckpt if res else None
+    run.segment = {
+        "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "timesteps_start": run.done,
+        "resumed_from": str(ckpt) if ckpt else None,
+    }
+    if st.spec.off_policy and ckpt is not None:
+        run.segment["replay_buffer_transitions_restored"] = run.replayed or 0
+    eval_id = st.agent["eval_env"] or st.env_id
+    run.meta = _meta(st.env_id, eval_id, st.hp, st.agent, st.n_envs, st.seed, torch.get_num_threads())
+    run.meta.update(
+        status="running",
+        pid=os.getpid(),
+        timesteps=run.done,
+        resumed_from=str(ckpt) if ckpt else None,
+        segments=[*(res.old_meta if res else {}).get("segments", []), run.segment],
+    )
+    if run.warm_meta is not None:
+        run.meta["warm_start"] = run.warm_meta
+    write_json_atomic(run.run_dir / "meta.json", run.meta)
+
+
+def _learn(run: _Run, st: _Settings, res: _Resume | None, cbs: list, handle_signals: bool) -> None:
+    """``model.learn`` to the total; whatever stops it, save the run and record how it ended in meta.json."""
+    error, save_error = None, None
+    stopper, model = run.stopper, run.model
+    t0 = time.time()
+    if handle_signals:
+        stopper.install()
+    try:
+        model.learn(
+            max(0, st.total - run.done),
+            callback=cbs,
+            progress_bar=st.mode == "bar",
+            reset_num_timesteps=res is None,
+            tb_log_name=st.spec.name,
+        )
+        run.status = "finished"
+    except KeyboardInterrupt:  # a second signal, or Ctrl-C with handle_signals=False
+        run.status = "interrupted"
+        stopper.received = stopper.received or 2
+    except BaseException as exc:
+        error = f"{type(exc).__name__}: {exc}"
         raise
     finally:
-        for e in (venv, eval_env):
-            if e is not None:
-                e.close()
-        lock.release()
+        stopper.defer()
+        run.wall = time.time() - t0
+        if stopper.received is not None:
+            run.status = "interrupted"
+        elif run.hook is not None and run.hook.stopped:
+            run.status = "stopped"
+        elif run.limit is not None and run.limit.reached:
+            run.status = "time_limit"
+        try:
+            _save_run(model, run.venv if st.normalize is not None else None, run.run_dir)
+        except Exception as exc:  # noqa: BLE001 - recorded in meta.json, then raised below
+            save_error, run.status = exc, "failed"
+            error = error or f"saving the run: {type(exc).__name__}: {exc}"
+        _write_end_meta(run, st, error)
+        model.logger.close()
+        stopper.restore()
+    if save_error is not None:
+        raise save_error
+
+
+def _write_end_meta(run: _Run, st: _Settings, error: str | None) -> None:
+    """meta.json at the end: status, steps, wall time, evaluations, checkpoints; the segment closed."""
+    model, ev_cb, wall = run.model, run.ev_cb, run.wall
+    run.steps = int(model.num_timesteps) - run.done
+    run.segment.update(
+        ended=time.strftime("%Y-%m-%d %H:%M:%S"),
+        timesteps_end=int(model.num_timesteps),
+        wall_time_s=wall,
+        status=run.status,
+    )
+    run.meta.update(
+        status=run.status,
+        signal=run.stopper.signal_name,
+        error=error,
+        timesteps=int(model.num_timesteps),
+        timesteps_this_run=run.steps,
+        total_timesteps=st.total,
+        wall_time_s=wall,
+        steps_per_s=run.steps / wall if wall > 0 else None,
+        finished=time.strftime("%Y-%m-%d %H:%M:%S"),
+        eval_timesteps=[int(t) for t in ev_cb.evaluations_timesteps],
+        eval_return_mean=[float(np.mean(r)) for r in ev_cb.evaluations_results],
+        best_eval_return_mean=float(ev_cb.best_mean_reward) if ev_cb.evaluations_results else None,
+        checkpoints=[str(p) for p in run.saver.saved],
+    )
+    run.meta.pop("pid", None)
+    write_json_atomic(run.run_dir / "meta.json", run.meta)
 
 
 def _save_run(model, venv_norm, run_dir: Path) -> None:
