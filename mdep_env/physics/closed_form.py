@@ -898,6 +898,65 @@ def _integrate_piecewise(
     return pts, ys
 
 
+def _nonrelativistic_by_ivp(
+    q0: float, tF: float, g0: float, scale: float, diffraction: DiffractionModel, rtol: float
+) -> tuple[float, float]:
+    """(q(t_F) m, v(t_F) m/s) of M dv/dt = g0 M F(q) by DOP853, in scaled variables (see the caller)."""
+    # scaled variables: s = t / tF, x = (q - q0) / (g0 tF^2), w = v / (g0 tF)
+    L = g0 * tF * tF
+
+    def rhs(s: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        f = float(capture_fraction(q0 + L * y[0], scale, diffraction))
+        return np.array([y[1], f])
+
+    event = None
+    if diffraction == "kulkarni" and scale > q0:
+
+        def event(s: float, y: NDArray[np.float64]) -> float:  # noqa: ARG001
+            return q0 + L * y[0] - scale
+
+    _, ys = _integrate_piecewise(rhs, 1.0, np.zeros(2), None, event, rtol, np.array([1e-30, 1e-30]))
+    return q0 + L * float(ys[0, -1]), g0 * tF * float(ys[1, -1])
+
+
+def _nonrelativistic_by_quadrature(
+    q0: float, tF: float, g0: float, scale: float, diffraction: DiffractionModel
+) -> tuple[float, float]:
+    """(q(t_F) m, v(t_F) m/s) from the closed-form v(q) and t(q) = int dq / v (quad), solved for t = t_F (brentq)."""
+    from scipy import integrate, optimize
+
+    if diffraction == "none":
+        return q0 + 0.5 * g0 * tF * tF, g0 * tF
+
+    def speed(q: float) -> float:
+        dw = float(_work_difference_m(q0, np.array([q]), scale, diffraction)[0])
+        return math.sqrt(2.0 * g0 * dw)
+
+    def time_of(s_end: float) -> float:
+        if s_end <= 0.0:
+            return 0.0
+
+        def integrand(s: float) -> float:
+            if s == 0.0:
+                return 2.0 / math.sqrt(2.0 * g0 * float(capture_fraction(q0, scale, diffraction)))
+            return 2.0 * s / speed(q0 + s * s)
+
+        pts = None
+        if diffraction == "kulkarni" and q0 < scale < q0 + s_end * s_end:
+            pts = [math.sqrt(scale - q0)]
+        val, _ = integrate.quad(
+            integrand, 0.0, s_end, epsabs=0.0, epsrel=1e-13, limit=400, points=pts
+        )
+        return val
+
+    s_hi = math.sqrt(0.5 * g0) * tF * (1.0 + 1e-9)  # F <= 1 bounds q - q0 by g0 tF^2 / 2
+    s_final = optimize.brentq(
+        lambda s: time_of(s) - tF, 0.0, s_hi, xtol=1e-300, rtol=4 * _EPS, maxiter=200
+    )
+    q_final = q0 + s_final * s_final
+    return q_final, speed(q_final)
+
+
 def nonrelativistic_dep_launch(
     protocol: LaunchProtocol | None = None,
     *,
@@ -958,7 +1017,6 @@ def nonrelativistic_dep_launch(
     -------
     NonrelativisticDEPResult
     """
-    from scipy import integrate, optimize
     p = protocol if protocol is not None else LaunchProtocol()
     g0 = _acceleration_m_s2(p.power_W, p.total_mass_kg, reflect, absorb)
     scale = _capture_scale(p, diffraction)
@@ -966,56 +1024,10 @@ def nonrelativistic_dep_launch(
     v_inf = nonrelativistic_dep_terminal_velocity_m_s(
         p, diffraction=diffraction, reflect=reflect, absorb=absorb
     )
-
     if method == "ivp":
-        # scaled variables: s = t / tF, x = (q - q0) / (g0 tF^2), w = v / (g0 tF)
-        L = g0 * tF * tF
-
-        def rhs(s: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-            f = float(capture_fraction(q0 + L * y[0], scale, diffraction))
-            return np.array([y[1], f])
-
-        event = None
-        if diffraction == "kulkarni" and scale > q0:
-
-            def event(s: float, y: NDArray[np.float64]) -> float:  # noqa: ARG001
-                return q0 + L * y[0] - scale
-
-        _, ys = _integrate_piecewise(rhs, 1.0, np.zeros(2), None, event, rtol, np.array([1e-30, 1e-30]))
-        q_final = q0 + L * float(ys[0, -1])
-        v_final = g0 * tF * float(ys[1, -1])
+        q_final, v_final = _nonrelativistic_by_ivp(q0, tF, g0, scale, diffraction, rtol)
     elif method == "quadrature":
-        if diffraction == "none":
-            q_final, v_final = q0 + 0.5 * g0 * tF * tF, g0 * tF
-        else:
-
-            def speed(q: float) -> float:
-                dw = float(_work_difference_m(q0, np.array([q]), scale, diffraction)[0])
-                return math.sqrt(2.0 * g0 * dw)
-
-            def time_of(s_end: float) -> float:
-                if s_end <= 0.0:
-                    return 0.0
-
-                def integrand(s: float) -> float:
-                    if s == 0.0:
-                        return 2.0 / math.sqrt(2.0 * g0 * float(capture_fraction(q0, scale, diffraction)))
-                    return 2.0 * s / speed(q0 + s * s)
-
-                pts = None
-                if diffraction == "kulkarni" and q0 < scale < q0 + s_end * s_end:
-                    pts = [math.sqrt(scale - q0)]
-                val, _ = integrate.quad(
-                    integrand, 0.0, s_end, epsabs=0.0, epsrel=1e-13, limit=400, points=pts
-                )
-                return val
-
-            s_hi = math.sqrt(0.5 * g0) * tF * (1.0 + 1e-9)  # F <= 1 bounds q - q0 by g0 tF^2 / 2
-            s_final = optimize.brentq(
-                lambda s: time_of(s) - tF, 0.0, s_hi, xtol=1e-300, rtol=4 * _EPS, maxiter=200
-            )
-            q_final = q0 + s_final * s_final
-            v_final = speed(q_final)
+        q_final, v_final = _nonrelativistic_by_quadrature(q0, tF, g0, scale, diffraction)
     else:
         raise ValueError(f"method must be 'ivp' or 'quadrature', got {method!r}")
 
