@@ -338,6 +338,18 @@ def _build_model(env_id: str, hp: dict[str, Any], seed: int):
     return model, venv
 
 
+def _save_student(run: Path, model, stats, dataset: dict[str, np.ndarray], used: dict[str, Any]) -> None:
+    """model.zip, vecnormalize.npz, dataset.npz (the labelled decisions) and config.yaml, each written atomically."""
+    import yaml
+
+    with atomic_path(run / "model.zip") as tmp:
+        model.save(tmp)
+    stats.save(run / "vecnormalize.npz")
+    with atomic_path(run / "dataset.npz") as tmp:
+        np.savez_compressed(tmp, **dataset)
+    write_text_atomic(run / "config.yaml", yaml.safe_dump(used, sort_keys=False))
+
+
 def distill(
     config: str | Path | dict[str, Any],
     out: str | Path,
@@ -422,21 +434,14 @@ def distill(
     env.close()
     venv.close()
 
-    with atomic_path(run / "model.zip") as tmp:
-        model.save(tmp)
-    stats.save(run / "vecnormalize.npz")
-    np.savez_compressed(
-        run / "dataset.npz",
-        inputs=np.concatenate(xs),
-        labels=np.concatenate(ys),
-        rewards=np.concatenate(rewards),
-        episode=np.concatenate(episode_of),
-    )
-    import yaml
-
+    dataset = {
+        "inputs": np.concatenate(xs),
+        "labels": np.concatenate(ys),
+        "rewards": np.concatenate(rewards),
+        "episode": np.concatenate(episode_of),
+    }
     hp = {**copy.deepcopy(hp), "n_timesteps": int(sum(r["decisions"] for r in iters))}  # labelled decisions
-    used = {env_id: hp, "agents": dict(agent), "distill": asdict(s)}
-    write_text_atomic(run / "config.yaml", yaml.safe_dump(used, sort_keys=False))
+    _save_student(run, model, stats, dataset, {env_id: hp, "agents": dict(agent), "distill": asdict(s)})
     wall = time.time() - t_wall
     meta = {
         "env_id": env_id,

@@ -134,6 +134,37 @@ T_FINAL_KEY = "launch.t_final_s"
 """The override a reset cannot honour (the horizon sets the step count and the observation scale)."""
 
 
+def _scenario_and_controls(
+    scenario: str | Mapping[str, Any] | Scenario, overrides: Mapping[str, Any] | None, options: dict[str, Any]
+) -> tuple[Scenario, dict[str, Any], list[str]]:
+    """The env's scenario (fixed controls as its launch values), its checked options and the free controls."""
+    s = load_env_scenario(scenario, overrides)
+    opt = _env_options(s, options)
+    # fixed controls become the scenario's launch values
+    free = list(ACTION_NAMES)
+    fixed_over: dict[str, Any] = {}
+    for name, val in opt["fixed"].items():
+        free.remove(name)
+        if val is not None:
+            fixed_over[_CONTROL_FIELD[name]] = val
+    if s.model.diffraction != "gaussian_focus" and "focus_ratio" in free:
+        free.remove("focus_ratio")
+    if not free:
+        raise ScenarioError("env.fixed fixes every control; allowed: at least one free control")
+    moved = [n for n in ("cutoff_ratio", "focus_ratio") if n in free]
+    if s.solver.merge_after > 0 and moved:
+        raise ScenarioError(
+            f"solver.merge_after = {s.solver.merge_after}: a lumped tail needs a fixed cut-off and focus, and "
+            f"this env's actions move {' and '.join(moved)}; allowed 0 here (or fix them with env.fixed)"
+        )
+    if fixed_over:
+        try:
+            s = s.replace(fixed_over)
+        except ScenarioError as exc:
+            raise ScenarioError(f"env.fixed: {exc}") from None
+    return s, opt, free
+
+
 class MDEPEnv(gym.Env):
     r"""A laser launch of a lightsail with photon recycling (MDEP), controlled from the ground.
 
@@ -287,37 +318,22 @@ class MDEPEnv(gym.Env):
         self.render_mode = render_mode
         # the rendered frame's title: the registered id these arguments build (the same in every vector env)
         self._title = _title({"scenario": scenario, "overrides": overrides, "randomization": randomization, **options})
-        s = load_env_scenario(scenario, overrides)
-        opt = _env_options(s, options)
-        # fixed controls become the scenario's launch values
-        free = list(ACTION_NAMES)
-        fixed_over: dict[str, Any] = {}
-        for name, val in opt["fixed"].items():
-            free.remove(name)
-            if val is not None:
-                fixed_over[_CONTROL_FIELD[name]] = val
-        if s.model.diffraction != "gaussian_focus" and "focus_ratio" in free:
-            free.remove("focus_ratio")
-        if not free:
-            raise ScenarioError("env.fixed fixes every control; allowed: at least one free control")
-        moved = [n for n in ("cutoff_ratio", "focus_ratio") if n in free]
-        if s.solver.merge_after > 0 and moved:
-            raise ScenarioError(
-                f"solver.merge_after = {s.solver.merge_after}: a lumped tail needs a fixed cut-off and focus, and "
-                f"this env's actions move {' and '.join(moved)}; allowed 0 here (or fix them with env.fixed)"
-            )
-        if fixed_over:
-            try:
-                s = s.replace(fixed_over)
-            except ScenarioError as exc:
-                raise ScenarioError(f"env.fixed: {exc}") from None
+        s, opt, free = _scenario_and_controls(scenario, overrides, options)
         self.scenario: Scenario = s
         self.options: dict[str, Any] = opt
         self._rand = _randomization(
             randomization if randomization is not None else s.extra.get("randomization"), s
         )
+        self._init_physics(s, opt)
+        self._init_constants(s, opt)
+        self._init_actions(s, opt, free)
+        self._init_observations()
+        self._init_buffers(s)
 
-        # physics (with delayed telemetry the simulator records every node: the ground sees those)
+    # ---------------------------------------------------------------- set-up
+    def _init_physics(self, s: Scenario, opt: dict[str, Any]) -> None:
+        """The thermal model and the nominal simulator; the randomisation box checked against the solver budget."""
+        # with delayed telemetry the simulator records every node: the ground sees those
         self._th = _thermal(s)
         self._record = "spectrum" if opt["telemetry_delay"] else None
         self._base_sim = self._make_sim(s, self._th, record=self._record)
@@ -326,7 +342,8 @@ class MDEPEnv(gym.Env):
         self._checked_rand: dict[str, tuple[str, float, float]] | None = None
         self._check_box(self._rand, s, "randomization")
 
-        # constants of the nominal scenario
+    def _init_constants(self, s: Scenario, opt: dict[str, Any]) -> None:
+        """The nominal scenario's constants: steps, scales of the observation and the reward, thermal limits."""
         self._t_f = s.launch.t_final_s
         self._dt = opt["control_interval_s"]
         self._n_steps = max(1, math.ceil(self._t_f / self._dt - 1e-9))
@@ -354,7 +371,8 @@ class MDEPEnv(gym.Env):
             self._t_lim = self._t_fail = self._t_bg = None
         self._inv_t_lim = 1.0 / self._t_lim if self._t_lim else 0.0
 
-        # actions
+    def _init_actions(self, s: Scenario, opt: dict[str, Any], free: list[str]) -> None:
+        """The free controls in action order, their ranges and the action space; the options step() reads."""
         self.action_names: tuple[str, ...] = tuple(free)
         self._na = len(free)
         self._idx_p = free.index("power_fraction") if "power_fraction" in free else -1
@@ -375,7 +393,8 @@ class MDEPEnv(gym.Env):
         self._ledger_mode = opt["info_ledger"]
         self.action_space = spaces.Box(-1.0, 1.0, (self._na,), np.float32)
 
-        # observations
+    def _init_observations(self) -> None:
+        """The observation space (head, spectrum bins, last action) and its normalisers."""
         n_obs = len(_OBS_HEAD) + self._nb + self._na
         high_head = [1.0 / self._beta_ref if h is None else h for h in _OBS_HEAD_HIGH]
         low = np.array(list(_OBS_HEAD_LOW) + [0.0] * self._nb + [-1.0] * self._na, np.float32)
@@ -388,7 +407,8 @@ class MDEPEnv(gym.Env):
         self._bins_per_rad_s = self._nb / self._w_l
         self._n_obs = n_obs
 
-        # per-episode buffers (reused: reset clears them by resetting the counter)
+    def _init_buffers(self, s: Scenario) -> None:
+        """Per-episode buffers, reused: reset clears them by resetting the counter."""
         self._hist = np.zeros((self._n_steps + 1, _H_SPEC + self._nb))
         self._tel = np.zeros(_H_SPEC + self._nb)  # the newest sail state heard at the ground (telemetry)
         self._k = 0

@@ -446,6 +446,44 @@ def _portable(exc: BaseException) -> tuple[BaseException, str]:
 # ---------------------------------------------------------------- the vector env
 
 
+def _checked_settings(
+    num_envs: Any, num_workers: Any, autoreset_mode: Any, spin_us: Any, start_method: str | None
+) -> tuple[int, int, AutoresetMode, float, str]:
+    """The vector env's arguments checked (one line naming the argument and what is allowed); spin in seconds."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs = {num_envs!r} is invalid; allowed an integer >= 1")
+    num_envs = int(num_envs)
+    if num_workers is None:
+        num_workers = min(num_envs, os.cpu_count() or 1)
+    if (
+        isinstance(num_workers, bool)
+        or not isinstance(num_workers, (int, np.integer))
+        or not 1 <= num_workers <= num_envs
+    ):
+        raise ValueError(f"num_workers = {num_workers!r} is invalid; allowed an integer in [1, num_envs = {num_envs}]")
+    try:
+        mode = AutoresetMode(autoreset_mode)
+    except ValueError:
+        raise ValueError(
+            f"autoreset_mode = {autoreset_mode!r} is invalid; allowed "
+            + ", ".join(repr(m.value) for m in AutoresetMode)
+        ) from None
+    try:
+        spin_s = float(spin_us) * 1e-6
+    except (TypeError, ValueError):
+        spin_s = math.nan
+    if not 0.0 <= spin_s <= 1.0:
+        raise ValueError(f"spin_us = {spin_us!r} is invalid; allowed [0, 1e6] microseconds")
+    methods = mp.get_all_start_methods()
+    if start_method is None:
+        start_method = "forkserver" if "forkserver" in methods else "spawn"
+    if start_method not in methods:
+        raise ValueError(f"start_method = {start_method!r} is invalid; allowed {', '.join(methods)}")
+    if num_workers > 1:
+        check_main_guard(start_method)
+    return num_envs, num_workers, mode, spin_s, start_method
+
+
 class MDEPVectorEnv(VectorEnv):
     """``num_envs`` MDEP launches stepped by ``num_workers`` processes, with Gymnasium's vector API.
 
@@ -510,42 +548,23 @@ class MDEPVectorEnv(VectorEnv):
     ) -> None:
         self.closed = True  # until the workers are up
         self._started = False  # until every worker has answered its start-up
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs = {num_envs!r} is invalid; allowed an integer >= 1")
-        num_envs = int(num_envs)
-        if num_workers is None:
-            num_workers = min(num_envs, os.cpu_count() or 1)
-        if (
-            isinstance(num_workers, bool)
-            or not isinstance(num_workers, (int, np.integer))
-            or not 1 <= num_workers <= num_envs
-        ):
-            raise ValueError(f"num_workers = {num_workers!r} is invalid; allowed an integer in [1, num_envs = {num_envs}]")
-        try:
-            mode = AutoresetMode(autoreset_mode)
-        except ValueError:
-            raise ValueError(
-                f"autoreset_mode = {autoreset_mode!r} is invalid; allowed "
-                + ", ".join(repr(m.value) for m in AutoresetMode)
-            ) from None
-        try:
-            spin_s = float(spin_us) * 1e-6
-        except (TypeError, ValueError):
-            spin_s = math.nan
-        if not 0.0 <= spin_s <= 1.0:
-            raise ValueError(f"spin_us = {spin_us!r} is invalid; allowed [0, 1e6] microseconds")
-        methods = mp.get_all_start_methods()
-        if start_method is None:
-            start_method = "forkserver" if "forkserver" in methods else "spawn"
-        if start_method not in methods:
-            raise ValueError(f"start_method = {start_method!r} is invalid; allowed {', '.join(methods)}")
-        if num_workers > 1:
-            check_main_guard(start_method)
-
-        # the probe validates the keywords, gives the spaces and the info layout, and compiles
-        # (or loads) the kernel once before the workers load it from numba's cache
+        num_envs, num_workers, mode, spin_s, start_method = _checked_settings(
+            num_envs, num_workers, autoreset_mode, spin_us, start_method
+        )
         env_kwargs = dict(env_kwargs, render_mode=render_mode)
         wrappers = tuple(wrappers)
+        self.num_envs = num_envs
+        self.num_workers = int(num_workers)
+        self.autoreset_mode = mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.render_mode = render_mode
+        self._spin_s = spin_s
+        self._probe(env_kwargs, wrappers)
+        self._start_workers(mp.get_context(start_method), (env_kwargs, wrappers), mode, spin_s)
+
+    def _probe(self, env_kwargs: dict[str, Any], wrappers: tuple) -> None:
+        """One env in this process: it validates the keywords, gives the spaces and the info layout, and
+        compiles (or loads) the kernel once before the workers load it from numba's cache."""
         probe = _make_env(env_kwargs, wrappers)
         probe.reset(seed=0)
         _, _, _, _, sample = probe.step(np.zeros(probe.action_space.shape, np.float32))
@@ -558,11 +577,6 @@ class MDEPVectorEnv(VectorEnv):
         )
         self._clip = same_actions and bool(base.options["clip_actions"])
 
-        self.num_envs = num_envs
-        self.num_workers = int(num_workers)
-        self.autoreset_mode = mode
-        self.metadata = {**self.metadata, "autoreset_mode": mode}
-        self.render_mode = render_mode
         self.single_observation_space = probe.observation_space
         self.single_action_space = probe.action_space
         space = probe.action_space
@@ -570,15 +584,16 @@ class MDEPVectorEnv(VectorEnv):
             isinstance(space, spaces.Box) and np.all(space.low == -1.0) and np.all(space.high == 1.0)
         ):
             raise ValueError(f"wrappers gave the action space {space}; allowed Box(-1, 1, (n,)) only")
-        self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self.action_space = batch_space(self.single_action_space, num_envs)
-        self._spin_s = spin_s
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
         obs_space = self.single_observation_space
         if not isinstance(obs_space, spaces.Box):
             raise ValueError(f"wrappers gave the observation space {obs_space}; allowed a Box only")
-        n_act = self.single_action_space.shape[0]
 
-        ctx = mp.get_context(start_method)
+    def _start_workers(self, ctx, make: tuple, mode: AutoresetMode, spin_s: float) -> None:
+        """The shared buffers, the sub-env blocks, the worker processes (the main process steps block 0)."""
+        num_envs, n_act = self.num_envs, self.single_action_space.shape[0]
+        obs_space = self.single_observation_space
         nw = self.num_workers
         self._buf = _Buffers.create(
             ctx,
@@ -611,7 +626,7 @@ class MDEPVectorEnv(VectorEnv):
                 p = ctx.Process(
                     target=_worker,
                     name=f"MDEPVectorEnv-worker-{w}",
-                    args=(child, parent, w, lo, hi, (env_kwargs, wrappers), self._buf, self.codec, mode, go, done, spin_s),
+                    args=(child, parent, w, lo, hi, make, self._buf, self.codec, mode, go, done, spin_s),
                     daemon=True,
                 )
                 p.start()
@@ -620,7 +635,7 @@ class MDEPVectorEnv(VectorEnv):
                 self._procs.append(p)
                 self._go.append(go)
                 self._done.append(done)
-            self._local = _Block(0, *self._blocks[0], (env_kwargs, wrappers), self._buf, self.codec, mode)
+            self._local = _Block(0, *self._blocks[0], make, self._buf, self.codec, mode)
             self.closed = False
             self._gather(range(1, nw), local=None, spin_s=0.0)  # the workers' start-up replies
             self._started = True
