@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from mdep_env.core.constants import C_M_S
-from mdep_env.core.mirrors import TabulatedMirror
+from mdep_env.core.mirrors import Mirror, scaled_reflectance
 from mdep_env.physics import closed_form as cf
 from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror, simulate
 from mdep_env.physics.diffraction import beam_radius_m, capture_gaussian, f_kulkarni, f_optimal
@@ -850,16 +850,9 @@ def draw_merit(data: Mapping[str, object], out: Path) -> Path:
 
 
 # =============================================================== robustness
-def _scaled_sail(s: Scenario, factor: float) -> TabulatedMirror | None:
-    m = sail_mirror(s)
-    k = m.kernel()
-    if k.kind == 0:  # constant
-        from mdep_env.core.mirrors import ConstantMirror
-
-        return ConstantMirror(float(k.params[0]) * factor, float(k.params[1]))
-    n = int(k.params[2])
-    w = k.params[0] + k.params[1] * np.arange(n)
-    return TabulatedMirror(w, k.table[0] * factor, k.table[1], name=f"{s.sail.mirror}x{factor:g}", points=n)
+def _scaled_sail(s: Scenario, factor: float) -> Mirror:
+    """The scenario's sail with its reflectance times ``factor`` (R capped at 1 - A, as the env and the study do)."""
+    return scaled_reflectance(sail_mirror(s), factor, name=f"{s.sail.mirror}x{factor:g}")
 
 
 def robustness_data(

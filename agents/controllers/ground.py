@@ -240,8 +240,6 @@ def setup_of(env: gym.Env, env_id: str = "") -> GroundSetup:
     lim = float(th["limit_K"]) if "thermal" in s.extra and th.get("limit_K") is not None else None
     if "thermal" in s.extra and lim is None:
         lim = 1000.0
-    gm = s.ground_mirror
-    b = 0.0 if gm.mirror == "none" else gm.fill_factor * (gm.reflectance if gm.mirror == "constant" else 1.0)
     return GroundSetup(
         env_id=env_id,
         scenario=s,
@@ -251,7 +249,7 @@ def setup_of(env: gym.Env, env_id: str = "") -> GroundSetup:
         n_steps=int(e.n_steps),
         beta_ref=float(e.beta_ref),
         T_limit_K=lim,
-        p_max_W=float(s.laser.power_W) / max(1.0 - b, 1e-3),
+        p_max_W=float(e.power_scale_W),  # the env's own scale (one home of M_DE's round-trip factor)
         power_W=float(s.laser.power_W),
         action_names=tuple(e.action_names),
         to_action=e.controls_to_action,

@@ -20,6 +20,7 @@ The simulator's compiled kernel sees a mirror as ``(kind, params, table)``
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -201,3 +202,22 @@ class TabulatedMirror(Mirror):
     def kernel(self) -> MirrorKernel:
         assert self._kernel is not None
         return self._kernel
+
+
+def scaled_reflectance(m: Mirror, f: float, name: str | None = None) -> Mirror:
+    """The mirror with every reflectance multiplied by ``f`` (capped so that R + A <= 1), absorptance kept.
+
+    The one scaling of a mirror's reflectance: the env's randomised sail, the robustness study and
+    its figure. A tabulated mirror keeps its grid (``name``: a new label, default the mirror's).
+    """
+    if isinstance(m, ConstantMirror):
+        return ConstantMirror(min(m.R * f, 1.0 - m.A), m.A)
+    if isinstance(m, BandMirror):
+        return dataclasses.replace(m, R_in=min(m.R_in * f, 1.0 - m.A_in), R_out=min(m.R_out * f, 1.0 - m.A_out))
+    if isinstance(m, TabulatedMirror):
+        k = m.kernel()
+        n = int(k.params[2])
+        grid = k.params[0] + k.params[1] * np.arange(n)
+        r, a = k.table[0], k.table[1]
+        return TabulatedMirror(grid, np.minimum(r * f, 1.0 - a), a, name=m.name if name is None else name, points=n)
+    raise TypeError(f"cannot scale the reflectance of a mirror of type {type(m).__name__}")

@@ -8,7 +8,6 @@ reward. No physics is computed here.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -18,7 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from mdep_env.core.constants import C_M_S
-from mdep_env.core.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
+from mdep_env.core.mirrors import BandMirror, Mirror, scaled_reflectance
 from mdep_env.envs.config import (
     _CONTROL_FIELD,
     ACTION_NAMES,
@@ -90,21 +89,8 @@ def _thermal(s: Scenario):
     return thermal_for_scenario(s)
 
 
-def _scale_reflectance(m: Mirror, f: float) -> Mirror:
-    """The mirror with every reflectance multiplied by ``f`` (clipped so that R + A <= 1)."""
-    if isinstance(m, ConstantMirror):
-        return ConstantMirror(min(m.R * f, 1.0 - m.A), m.A)
-    if isinstance(m, BandMirror):
-        return dataclasses.replace(
-            m, R_in=min(m.R_in * f, 1.0 - m.A_in), R_out=min(m.R_out * f, 1.0 - m.A_out)
-        )
-    if isinstance(m, TabulatedMirror):
-        k = m.kernel()
-        n = int(k.params[2])
-        grid = k.params[0] + k.params[1] * np.arange(n)
-        r, a = k.table[0], k.table[1]
-        return TabulatedMirror(grid, np.minimum(r * f, 1.0 - a), a, name=m.name, points=n)
-    raise ScenarioError(f"randomization.reflectance cannot scale a mirror of type {type(m).__name__}")
+# the estimator (agents/controllers/estimator.py) imports the env's scaling by this name
+_scale_reflectance = scaled_reflectance
 
 
 def _registered_id(made_with: Mapping[str, Any]) -> str | None:
@@ -504,7 +490,7 @@ class MDEPEnv(gym.Env):
         sail = None
         if "reflectance" in rand:
             base = th.mirror if (th is not None and th.mirror is not None) else sail_mirror(s)
-            sail = _scale_reflectance(base, f_sail)
+            sail = scaled_reflectance(base, f_sail)
         self._params = self._nominal_params(s, th)
         self._params["sail_reflectance_factor"] = f_sail
         self._params["ground_reflectance_factor"] = f_ground
@@ -873,6 +859,11 @@ class MDEPEnv(gym.Env):
     def beta_ref(self) -> float:
         """Velocity scale of the observation (and, by default, 1 / reward_scale)."""
         return self._beta_ref
+
+    @property
+    def power_scale_W(self) -> float:
+        """Observation scale of the beam power at the sail, W: P0 / (1 - b), b the round-trip reflectance of M_DE."""
+        return self._p_max
 
     @property
     def reward_scale(self) -> float:

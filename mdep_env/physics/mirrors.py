@@ -10,6 +10,7 @@ from mdep_env.core.mirrors import (
     MirrorKernel,
     TabulatedMirror,
     mirror_ra,
+    scaled_reflectance,
 )
 
 __all__ = [
@@ -22,4 +23,5 @@ __all__ = [
     "MirrorKernel",
     "TabulatedMirror",
     "mirror_ra",
+    "scaled_reflectance",
 ]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_float, run_command
-from mdep_env.core.mirrors import TabulatedMirror
+from mdep_env.core.mirrors import TabulatedMirror, scaled_reflectance
 from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror
 from mdep_env.scenario import load_scenario
 
@@ -23,10 +23,7 @@ nothing makes the solver's first step underflow)."""
 
 def scaled(m: TabulatedMirror, factor: float) -> TabulatedMirror:
     """The same mirror with its reflectance times ``factor`` (absorptance kept, R capped at 1 - A)."""
-    k = m.kernel()
-    w = k.params[0] + k.params[1] * np.arange(int(k.params[2]))
-    r = np.minimum(k.table[0] * factor, 1.0 - k.table[1])
-    return TabulatedMirror(w, np.clip(r, 0.0, 1.0), k.table[1], name=f"{m.name}*{factor:g}")
+    return scaled_reflectance(m, factor, name=f"{m.name}*{factor:g}")
 
 
 def capped_fraction(m: TabulatedMirror, factor: float) -> float:
