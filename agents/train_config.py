@@ -49,6 +49,11 @@ PPO_KEYS = ALGORITHMS["ppo"].keys
 NORMALIZE_KEYS = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon"}
 # env_wrapper classes are imported only from these packages (importing runs a module's code)
 WRAPPER_MODULES = ("agents.", "mdep_env.", "gymnasium.wrappers.", "stable_baselines3.common.", "sb3_contrib.common.")
+MOVED_WRAPPERS = {
+    "agents.controllers.learned.SafetyMarginReward": "agents.wrappers.SafetyMarginReward",
+    "agents.common.StructuredActionWrapper": "agents.wrappers.StructuredActionWrapper",
+}
+"""Wrappers' old dotted paths (configs and run folders written before issue 27) -> where they are now."""
 
 AGENT_DEFAULTS: dict[str, Any] = {
     "algo": None,  # "ppo", "sac" or "recurrent_ppo"; None: the config's folder name if it is one, else "ppo"
@@ -224,7 +229,7 @@ def _wrapper_class(dotted: str, src: str = "config"):
 
     if not dotted.startswith(WRAPPER_MODULES) or dotted.count(".") < 1:
         raise ConfigError(f"{src}: env_wrapper {dotted!r} is not allowed; wrappers come from {', '.join(WRAPPER_MODULES)}")
-    mod, _, name = dotted.rpartition(".")
+    mod, _, name = MOVED_WRAPPERS.get(dotted, dotted).rpartition(".")
     try:
         cls = getattr(importlib.import_module(mod), name)
     except (ImportError, AttributeError):

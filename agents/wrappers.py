@@ -1,7 +1,6 @@
-"""Wrappers PPO learns in: action mappings (reproduced by :class:`agents.policy.PPOPolicy`) and the delay-aware input.
-
-The training reward :class:`agents.controllers.learned.SafetyMarginReward` is the one wrapper kept
-elsewhere (the configs name it there).
+"""The wrappers the agents learn in: action mappings (reproduced by :class:`agents.policy.PPOPolicy`), the
+training reward :class:`SafetyMarginReward` and the delay-aware input. A config names them by their dotted
+path (``env_wrapper``); the paths they had before are read too (:data:`agents.train_config.MOVED_WRAPPERS`).
 """
 
 from __future__ import annotations
@@ -16,6 +15,7 @@ from agents.delay_aware import OBS_LIGHT_TIME, InFlightCommands
 __all__ = [
     "DelayAwareObservation",
     "ResidualFeedbackWrapper",
+    "SafetyMarginReward",
     "StructuredActionWrapper",
     "residual_controls",
     "structured_to_controls",
@@ -129,6 +129,58 @@ class ResidualFeedbackWrapper(gym.Wrapper):
         tp, lim = info.get("T_peak_step_K"), info.get("T_limit_K")
         if self.shaping_penalty > 0.0 and tp is not None and lim:
             reward = reward - self.shaping_penalty * max(0.0, tp / (self.shaping_margin * lim) - 1.0)
+        return obs, float(reward), terminated, truncated, info
+
+
+class SafetyMarginReward(gym.Wrapper):
+    """Training reward aligned with the benchmark's safe score.
+
+    Each step: the env's reward ``- penalty * max(0, T_peak_step / (margin T_limit) - 1)``.
+    With ``forfeit=True`` the first step whose true peak passes ``T_limit`` ends the episode
+    (``terminated``) and its reward takes back everything the episode earned so far (the env's
+    rewards) plus ``violation_penalty``: an overheated launch scores 0 in the benchmark, so
+    its training return is never better than ``-violation_penalty``.
+
+    The step's true peak temperature comes from ``info`` (the reward is computed by the
+    training loop, not by the controller: the policy itself sees only the observation).
+    ``info["env_reward"]`` keeps the env's own reward.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        penalty: float = 20.0,
+        margin: float = 0.98,
+        forfeit: bool = False,
+        violation_penalty: float = 0.0,
+    ) -> None:
+        super().__init__(env)
+        if not (penalty >= 0.0 and 0.0 < margin <= 1.0 and violation_penalty >= 0.0):
+            raise ValueError(
+                f"SafetyMarginReward: penalty >= 0, 0 < margin <= 1, violation_penalty >= 0 "
+                f"(got {penalty}, {margin}, {violation_penalty})"
+            )
+        self.penalty = float(penalty)
+        self.margin = float(margin)
+        self.forfeit = bool(forfeit)
+        self.violation_penalty = float(violation_penalty)
+        self._earned = 0.0
+
+    def reset(self, **kwargs):
+        self._earned = 0.0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["env_reward"] = reward
+        self._earned += float(reward)
+        tp, lim = info.get("T_peak_step_K"), info.get("T_limit_K")
+        if tp is not None and lim:
+            if self.penalty > 0.0:
+                reward = reward - self.penalty * max(0.0, tp / (self.margin * lim) - 1.0)
+            if self.forfeit and tp > lim:
+                reward = reward - self._earned - self.violation_penalty
+                terminated = True
         return obs, float(reward), terminated, truncated, info
 
 

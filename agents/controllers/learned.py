@@ -1,9 +1,9 @@
-"""Learned policies on the env's raw action space: the one loader of a run folder, and the training-time reward.
+"""Learned policies on the env's raw action space, and the one loader of a run folder.
 
 The policies act on ``Box(-1, 1, (n,))`` as the env defines it: no heuristic inside, no Doppler
 mapping, no simulator at run time. The only training-time addition is a reward term that
-keeps a margin below the thermal limit (:class:`SafetyMarginReward`); it does not touch the
-action or the observation, so the policy runs on a plain ``gymnasium.make(task_id)``.
+keeps a margin below the thermal limit (:class:`agents.wrappers.SafetyMarginReward`); it does not
+touch the action or the observation, so the policy runs on a plain ``gymnasium.make(task_id)``.
 
 :func:`load_run` is the one loader of a run folder of :mod:`agents.train` or a shipped policy folder
 (agents/policies/*): checksums first, then the config, the model zip (never unpickled,
@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from agents.algorithms import ALGORITHMS, algo_kwargs, algorithm
@@ -37,7 +36,6 @@ __all__ = [
     "LearnedPolicy",
     "LoadedRun",
     "SB3Actor",
-    "SafetyMarginReward",
     "frame_stack_of",
     "input_history",
     "load_run",
@@ -48,58 +46,6 @@ __all__ = [
 
 SHIPPED_POLICIES_DIR = Path(__file__).resolve().parent.parent / "policies"
 """The shipped policy folders (agents/policies/*): each must carry ``SHA256SUMS``."""
-
-
-class SafetyMarginReward(gym.Wrapper):
-    """Training reward aligned with the benchmark's safe score.
-
-    Each step: the env's reward ``- penalty * max(0, T_peak_step / (margin T_limit) - 1)``.
-    With ``forfeit=True`` the first step whose true peak passes ``T_limit`` ends the episode
-    (``terminated``) and its reward takes back everything the episode earned so far (the env's
-    rewards) plus ``violation_penalty``: an overheated launch scores 0 in the benchmark, so
-    its training return is never better than ``-violation_penalty``.
-
-    The step's true peak temperature comes from ``info`` (the reward is computed by the
-    training loop, not by the controller: the policy itself sees only the observation).
-    ``info["env_reward"]`` keeps the env's own reward.
-    """
-
-    def __init__(
-        self,
-        env: gym.Env,
-        penalty: float = 20.0,
-        margin: float = 0.98,
-        forfeit: bool = False,
-        violation_penalty: float = 0.0,
-    ) -> None:
-        super().__init__(env)
-        if not (penalty >= 0.0 and 0.0 < margin <= 1.0 and violation_penalty >= 0.0):
-            raise ValueError(
-                f"SafetyMarginReward: penalty >= 0, 0 < margin <= 1, violation_penalty >= 0 "
-                f"(got {penalty}, {margin}, {violation_penalty})"
-            )
-        self.penalty = float(penalty)
-        self.margin = float(margin)
-        self.forfeit = bool(forfeit)
-        self.violation_penalty = float(violation_penalty)
-        self._earned = 0.0
-
-    def reset(self, **kwargs):
-        self._earned = 0.0
-        return self.env.reset(**kwargs)
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info["env_reward"] = reward
-        self._earned += float(reward)
-        tp, lim = info.get("T_peak_step_K"), info.get("T_limit_K")
-        if tp is not None and lim:
-            if self.penalty > 0.0:
-                reward = reward - self.penalty * max(0.0, tp / (self.margin * lim) - 1.0)
-            if self.forfeit and tp > lim:
-                reward = reward - self._earned - self.violation_penalty
-                terminated = True
-        return obs, float(reward), terminated, truncated, info
 
 
 def frame_stack_of(config: dict[str, Any]) -> tuple[int, str]:

@@ -1,5 +1,5 @@
 # PPO on MDEP-Delayed-v0's raw action space (power, cut-off, focus as the env defines them): no heuristic
-# inside. Training-only reward (agents.controllers.learned.SafetyMarginReward): -20 x the excess of the
+# inside. Training-only reward (agents.wrappers.SafetyMarginReward): -20 x the excess of the
 # step's true peak over 0.98 T_limit, and the first step past T_limit ends the episode and takes back
 # everything it earned plus 0.5 (an overheated launch scores 0 in the benchmark). Headline rows of
 # docs/benchmark.md; 5 training seeds (0-4), 400k steps each:
@@ -22,7 +22,7 @@ MDEP-Delayed-v0:
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
   env_wrapper:
-    - agents.controllers.learned.SafetyMarginReward:
+    - agents.wrappers.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98
         forfeit: true

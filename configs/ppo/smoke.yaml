@@ -11,7 +11,7 @@ MDEP-v0:
   policy_kwargs: "dict(net_arch=[32, 32])"
   env_kwargs: "dict(overrides={'launch.t_final_s': 50.0})"
   env_wrapper:
-    - agents.common.StructuredActionWrapper:
+    - agents.wrappers.StructuredActionWrapper:
         shaping_penalty: 20.0
         shaping_margin: 0.985
 agents:

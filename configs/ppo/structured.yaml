@@ -1,4 +1,4 @@
-# PPO alone in the structured action space (agents.common.StructuredActionWrapper: power fraction, and the
+# PPO alone in the structured action space (agents.wrappers.StructuredActionWrapper: power fraction, and the
 # cut-off as a margin 1.01-1.06 over 0.5/sqrt(D(beta)); focus optimal): no heuristic inside. rl-zoo3 format.
 # Shipped as agents/policies/structured (`python -m agents.evaluate --policies ppo_structured`).
 # Trained on the randomised scenario (absorptance x U(0.5, 1.5), payload ratio U(0, 1), q0 +-10 %,
@@ -22,7 +22,7 @@ MDEP-Randomized-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
   # (power fraction, cut-off margin over 0.5/sqrt(D(beta))), focus optimal; shaping keeps T_peak < 0.985 T_limit
   env_wrapper:
-    - agents.common.StructuredActionWrapper:
+    - agents.wrappers.StructuredActionWrapper:
         shaping_penalty: 20.0
         shaping_margin: 0.985
 # settings of agents.train (rl-zoo3 ignores this key); frequencies in env steps

@@ -1,6 +1,6 @@
 # RecurrentPPO (sb3-contrib, an LSTM policy) on MDEP-Identify-v0's raw action space (power, cut-off, focus
 # as the env defines them): no heuristic inside, no frame stacking (the LSTM carries the history). The
-# training reward and PPO settings of configs/ppo/identify.yaml (agents.controllers.learned.SafetyMarginReward:
+# training reward and PPO settings of configs/ppo/identify.yaml (agents.wrappers.SafetyMarginReward:
 # -20 x the excess of the step's true peak over 0.98 T_limit; the first step past T_limit ends the episode
 # and takes back everything it earned plus 0.5). One 64-unit LSTM for the actor and one for the critic
 # (sb3-contrib's default enable_critic_lstm), then 64-unit heads.
@@ -26,7 +26,7 @@ MDEP-Identify-v0:
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
   policy_kwargs: "dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, n_lstm_layers=1, log_std_init=-2.0)"
   env_wrapper:
-    - agents.controllers.learned.SafetyMarginReward:
+    - agents.wrappers.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98
         forfeit: true

@@ -14,7 +14,7 @@ MDEP-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[16], vf=[16]), lstm_hidden_size=8, n_lstm_layers=1, activation_fn=nn.Tanh)"
   env_kwargs: "dict(overrides={'launch.t_final_s': 50.0}, control_interval_s=5.0)"
   env_wrapper:
-    - agents.controllers.learned.SafetyMarginReward:
+    - agents.wrappers.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98
         forfeit: true

@@ -1,6 +1,6 @@
 # SAC (Stable-Baselines3) on MDEP-Delayed-v0's raw action space (power, cut-off, focus as the env defines
 # them): no heuristic inside. The training reward of configs/ppo/delayed.yaml
-# (agents.controllers.learned.SafetyMarginReward): -20 x the excess of the step's true peak over 0.98
+# (agents.wrappers.SafetyMarginReward): -20 x the excess of the step's true peak over 0.98
 # T_limit, and the first step past T_limit ends the episode and takes back everything it earned plus 0.5.
 # Input: the last 10 observations (gymnasium.wrappers.FrameStackObservation, zero-padded; 50 s, longer than
 # the 18-50 s round trip), as configs/distill uses: SAC's networks see no history otherwise.
@@ -29,7 +29,7 @@ MDEP-Delayed-v0:
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], qf=[128, 128]))"
   env_wrapper:
-    - agents.controllers.learned.SafetyMarginReward:
+    - agents.wrappers.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98
         forfeit: true

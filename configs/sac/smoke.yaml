@@ -17,7 +17,7 @@ MDEP-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[16, 16], qf=[16, 16]), activation_fn=nn.ReLU)"
   env_kwargs: "dict(overrides={'launch.t_final_s': 50.0}, control_interval_s=5.0)"
   env_wrapper:
-    - agents.controllers.learned.SafetyMarginReward:
+    - agents.wrappers.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98
         forfeit: true

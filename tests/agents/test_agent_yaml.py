@@ -36,3 +36,13 @@ def test_run_folder_config_is_read_bounded(tmp_path):
     f.write_text(DUPLICATE)
     with pytest.raises(ValueError, match="duplicated key"):
         run_hyperparameters(f)
+
+
+def test_a_wrapper_named_by_its_old_path_still_loads():
+    # configs and run folders written before the wrappers had one home name them where they were
+    from agents.train_config import MOVED_WRAPPERS, _wrapper_class
+    from agents.wrappers import SafetyMarginReward, StructuredActionWrapper
+
+    assert _wrapper_class("agents.controllers.learned.SafetyMarginReward") is SafetyMarginReward
+    assert _wrapper_class("agents.common.StructuredActionWrapper") is StructuredActionWrapper
+    assert {_wrapper_class(new) for new in MOVED_WRAPPERS.values()} == {SafetyMarginReward, StructuredActionWrapper}

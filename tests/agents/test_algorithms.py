@@ -318,7 +318,7 @@ def test_task_configs_are_raw_action_and_parse(name):
     env_id, hp, agent = load_config(ROOT / "configs" / f"{name}.yaml")
     assert agent["algo"] == name.split("/")[0] and env_id in ("MDEP-Delayed-v0", "MDEP-Identify-v0")
     wrappers = [next(iter(w)) for w in hp["env_wrapper"]]
-    assert wrappers[0] == "agents.controllers.learned.SafetyMarginReward"  # reward only: the action is the env's
+    assert wrappers[0] == "agents.wrappers.SafetyMarginReward"  # reward only: the action is the env's
     ppo = yaml.safe_load((ROOT / "configs" / "ppo" / f"{name.split('/')[1]}.yaml").read_text())[env_id]
     assert hp["env_wrapper"][0] == ppo["env_wrapper"][0]  # the same training reward as the PPO rows
     stack = "gymnasium.wrappers.FrameStackObservation" in wrappers

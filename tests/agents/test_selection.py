@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import mdep_env  # noqa: F401
-from agents.controllers.learned import SafetyMarginReward
 from agents.selection import _seed_range, replaces, select
+from agents.wrappers import SafetyMarginReward
 
 
 def _run(env, action):
