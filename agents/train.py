@@ -395,8 +395,17 @@ class _Run:
     steps: int = 0
 
 
-def _settings(config, env_id, seed, n_timesteps, vec_env, checkpoint_minutes, max_minutes, progress,
-              progress_bar) -> _Settings:
+def _settings(
+    config: str | Path | dict[str, Any],
+    env_id: str | None,
+    seed: int | None,
+    n_timesteps: int | None,
+    vec_env: str | None,
+    checkpoint_minutes: float | None,
+    max_minutes: float | None,
+    progress: str,
+    progress_bar: bool,
+) -> _Settings:
     """Load and check the config, apply the call's overrides (each checked: one line naming it)."""
     env_id, hp, agent = load_config(config, env_id)
     if vec_env is not None:
@@ -442,7 +451,7 @@ def _resume_point(resume: str | Path | None, st: _Settings) -> _Resume | None:
     return _Resume(ckpt, stats_path, history)
 
 
-def _run_folder(out: str | Path | None, res: _Resume | None, config) -> Path:
+def _run_folder(out: str | Path | None, res: _Resume | None, config: str | Path | dict[str, Any]) -> Path:
     """``out``; else the resumed checkpoint's run folder; else ``runs/<config>-<time>``."""
     if out is not None:
         return Path(out)
@@ -473,7 +482,9 @@ def _take_folder(run_dir: Path, res: _Resume | None, force: bool) -> set[str]:
     return existed
 
 
-def _build(run: _Run, st: _Settings, res: _Resume | None, config, verbose: int, tensorboard: bool) -> None:
+def _build(
+    run: _Run, st: _Settings, res: _Resume | None, config: str | Path | dict[str, Any], verbose: int, tensorboard: bool
+) -> None:
     """The training and evaluation envs, the model (new or resumed), the warm start, the logger, config.yaml."""
     import torch
     from stable_baselines3.common.utils import set_random_seed
@@ -526,8 +537,16 @@ def _build(run: _Run, st: _Settings, res: _Resume | None, config, verbose: int, 
     write_text_atomic(run.run_dir / "config.yaml", yaml.safe_dump(used, sort_keys=False))
 
 
-def _callbacks(run: _Run, st: _Settings, res: _Resume | None, report, report_every_steps, progress_every_steps,
-               progress_every_s, max_minutes) -> list:
+def _callbacks(
+    run: _Run,
+    st: _Settings,
+    res: _Resume | None,
+    report: Callable[[dict[str, Any]], Any] | None,
+    report_every_steps: int | None,
+    progress_every_steps: int | None,
+    progress_every_s: float | None,
+    max_minutes: float | None,
+) -> list:
     """The SB3 callbacks of a run: signals, checkpoints, evaluation (best model), reports, progress, time limit."""
     from agents.callbacks import (
         AtomicEvalCallback,
