@@ -3,11 +3,13 @@
     python benchmarks/bench_first_run.py --baseline /work/wt/base1923            # MDEP-Delayed-v0, 1 round
     python benchmarks/bench_first_run.py --baseline ../main --ids MDEP-v0,MDEP-Delayed-v0 --rounds 2
     python benchmarks/bench_first_run.py --profile                               # this tree: compile time per function
+    python benchmarks/bench_first_run.py --baseline ../before --cache-root /work/runs/me   # caches kept there
 
 Each measurement is a fresh ``python -c`` process with ``PYTHONPATH`` set to its tree and
-``NUMBA_CACHE_DIR`` an empty temporary folder (so nothing compiled before is found, in either
-tree): the wall time of ``import mdep_env; gym.make(id)`` (cold), then of the same in a second
-process on that cache (warm). The lines the cold process printed to stderr are shown (this
+``NUMBA_CACHE_DIR`` an empty folder (a temporary one, or a new ``ncache_<n>`` under ``--cache-root``;
+so nothing compiled before is found, in either tree): the wall time of ``import mdep_env;
+gym.make(id)`` (cold), then of the same in a second process on that cache (warm).
+The lines the cold process printed to stderr are shown (this
 tree prints one while it compiles). Rounds alternate the order of the trees; printed: the
 cold and warm times of each and the ratio of this tree's cold make to the other's. The machine's
 load average is printed: compile time is CPU time, so concurrent jobs stretch both trees alike.
@@ -23,6 +25,8 @@ import os
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
@@ -67,16 +71,32 @@ def make(tree: Path, env_id: str, cache: str) -> tuple[dict, str]:
     return json.loads(out.stdout.strip().splitlines()[-1]), out.stderr.strip()
 
 
+@contextmanager
+def fresh_cache(root: Path | None) -> Iterator[str]:
+    """An empty numba cache folder: a temporary one, or the first unused ``root/ncache_<n>`` (kept)."""
+    if root is None:
+        with tempfile.TemporaryDirectory() as cache:
+            yield cache
+        return
+    n = 1
+    while (root / f"ncache_{n}").exists():
+        n += 1
+    (root / f"ncache_{n}").mkdir(parents=True)
+    yield str(root / f"ncache_{n}")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--baseline", type=Path, default=None, help="another tree (e.g. main at 1923ba1)")
     p.add_argument("--ids", default="MDEP-Delayed-v0")
     p.add_argument("--rounds", type=int, default=1)
     p.add_argument("--profile", action="store_true")
+    p.add_argument("--cache-root", type=Path, default=None,
+                   help="keep each measurement's fresh cache as ncache_<n> here (default: temporary folders)")
     args = p.parse_args(argv)
     print(f"CPUs: {os.cpu_count()}, load average at start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if args.profile:
-        with tempfile.TemporaryDirectory() as cache:
+        with fresh_cache(args.cache_root) as cache:
             env = {**os.environ, "PYTHONPATH": str(HERE), "NUMBA_CACHE_DIR": cache}
             for env_id in args.ids.split(","):
                 print(f"{env_id}: compile profile (fresh cache)")
@@ -89,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         res: dict[str, list[tuple[float, float]]] = {k: [] for k in trees}
         for r in range(args.rounds):
             for name in list(trees) if r % 2 == 0 else list(trees)[::-1]:
-                with tempfile.TemporaryDirectory() as cache:
+                with fresh_cache(args.cache_root) as cache:
                     cold, said = make(trees[name], env_id, cache)
                     warm, _ = make(trees[name], env_id, cache)
                 res[name].append((cold["make_s"], warm["make_s"]))
