@@ -4,6 +4,7 @@
     python benchmarks/bench_first_run.py --baseline ../main --ids MDEP-v0,MDEP-Delayed-v0 --rounds 2
     python benchmarks/bench_first_run.py --profile                               # this tree: compile time per function
     python benchmarks/bench_first_run.py --baseline ../before --cache-root /work/runs/me   # caches kept there
+    python benchmarks/bench_first_run.py --baseline ../before --also ../variant  # a third tree, same rounds
 
 Each measurement is a fresh ``python -c`` process with ``PYTHONPATH`` set to its tree and
 ``NUMBA_CACHE_DIR`` an empty folder (a temporary one, or a new ``ncache_<n>`` under ``--cache-root``;
@@ -88,6 +89,8 @@ def fresh_cache(root: Path | None) -> Iterator[str]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--baseline", type=Path, default=None, help="another tree (e.g. main at 1923ba1)")
+    p.add_argument("--also", type=Path, action="append", default=[],
+                   help="a further tree to measure in the same rounds (repeatable; e.g. a variant of this one)")
     p.add_argument("--ids", default="MDEP-Delayed-v0")
     p.add_argument("--rounds", type=int, default=1)
     p.add_argument("--profile", action="store_true")
@@ -105,6 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     trees = {"this": HERE}
     if args.baseline is not None:
         trees["baseline"] = args.baseline.resolve()
+    for k, tree in enumerate(args.also):
+        trees[f"also{k + 1}"] = tree.resolve()
     for env_id in args.ids.split(","):
         res: dict[str, list[tuple[float, float]]] = {k: [] for k in trees}
         for r in range(args.rounds):
@@ -121,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
             cold = sorted(c for c, _ in x)[len(x) // 2]
             warm = sorted(w for _, w in x)[len(x) // 2]
             line = f"{env_id}: {name:8s} cold gym.make {cold:6.1f} s, second process {warm:5.1f} s (median)"
-            if name == "this" and "baseline" in res:
+            if name != "baseline" and "baseline" in res:
                 ratios = sorted(a[0] / b[0] for a, b in zip(x, res["baseline"], strict=True))
                 line += f"; cold / baseline's {ratios[len(ratios) // 2]:.2f}"
             print(line)

@@ -415,10 +415,11 @@ class MDEPEnv(gym.Env):
         check_randomization_budget(s, rand, where, record=self._record, sail_reflectance=r_sail)
 
     @staticmethod
-    def _make_sim(s: Scenario, th, sail: Mirror | None = None, record: str | None = None) -> Simulator:
+    def _make_sim(s: Scenario, th, sail: Mirror | None = None, record: str | None = None,
+                  reuse: Simulator | None = None) -> Simulator:
         if sail is None and th is not None:
             sail = th.mirror
-        return Simulator(s, record=record, thermal=th.table if th is not None else None, sail=sail)
+        return Simulator(s, record=record, thermal=th.table if th is not None else None, sail=sail, reuse=reuse)
 
     def _episode_sim(
         self, rand: Mapping[str, tuple[str, float, float]], overrides: Mapping[str, Any]
@@ -489,7 +490,9 @@ class MDEPEnv(gym.Env):
         self._params["sail_reflectance_factor"] = f_sail
         self._params["ground_reflectance_factor"] = f_ground
         try:
-            return self._make_sim(s, th, sail, record=self._record)
+            # the last episode's buffers, not ~13 MB of new zeros (bit for bit the same episode:
+            # tests/envs/test_determinism.py); the previous simulator is not read after a reset
+            return self._make_sim(s, th, sail, record=self._record, reuse=self._sim)
         except ScenarioError as exc:  # a backstop: the box was checked when the randomisation was given
             drawn = ", ".join(f"{k} = {v:.6g}" for k, v in self._params.items() if isinstance(v, float))
             raise ScenarioError(f"the episode drawn at this reset ({drawn}) is refused: {exc}") from None

@@ -282,6 +282,11 @@ def ground_mirror(s: Scenario) -> tuple[Mirror, float, float]:
     return load_mirror(m, 0.2 * wl, 1.2 * wl), b, 0.5
 
 
+_BUFFERS = ("_pc_g", "_pc_t", "_pc_n", "_pc_X", "_pc_Y", "_pc_W", "_pc_lo", "_pc_hi", "_pc_tl", "_pc_cum", "_pc_E",
+            "_fr_g", "_fr_j", "_smp", "_aux", "_rec", "_rec_c")
+"""The simulator's work buffers that survive a reset (allocated by its first ``reset``, grown by the kernel's statuses)."""
+
+
 class Simulator:
     """Integrator of one launch, advanceable in control intervals.
 
@@ -299,6 +304,11 @@ class Simulator:
         Override the sail response (sail frame) built from the scenario.
     ground : (Mirror, fill_factor, design_cutoff_ratio), optional
         Override the ground mirror built from the scenario.
+    reuse : Simulator, optional
+        A simulator this one replaces (an env's previous episode): its history, front and record
+        buffers (~13 MB, some grown) are taken over instead of allocated anew, as one simulator
+        keeps them across its own resets (the kernel overwrites every entry before reading it).
+        It must not be advanced or read again. Ignored if its ``record`` level differs.
 
     Raises
     ------
@@ -309,7 +319,7 @@ class Simulator:
 
     def __init__(self, scenario: Scenario | str | Mapping = "seed", record: str | None = "nodes",
                  thermal=None, sail: Mirror | None = None,
-                 ground: tuple[Mirror, float, float] | None = None) -> None:
+                 ground: tuple[Mirror, float, float] | None = None, reuse: Simulator | None = None) -> None:
         self.scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
         if record not in RECORD_LEVELS:
             raise ValueError(f"record = {record!r} is not allowed; allowed one of 'nodes', 'spectrum', None")
@@ -354,6 +364,9 @@ class Simulator:
         par[K.P_MERGE] = float(s.solver.merge_after) if self.lumping else 0.0
         par[K.P_TF] = s.launch.t_final_s
         self._par = par
+        if reuse is not None and RECORD_LEVELS[reuse.record] == RECORD_LEVELS[record] and hasattr(reuse, "_pc_g"):
+            for name in _BUFFERS:
+                setattr(self, name, getattr(reuse, name))
         t0 = time.perf_counter()
         if _FIRST_CALL_S:
             self.reset()

@@ -67,9 +67,20 @@ def _plain(x):
     return repr(x)
 
 
-def episode_digest(env_id: str) -> str:
-    """SHA-256 of one episode of ``env_id`` (seed :data:`SEED`, uniform random actions from :data:`ACTION_SEED`)."""
+def episode_digest(env_id: str, before: tuple[int, ...] = ()) -> str:
+    """SHA-256 of one episode of ``env_id`` (seed :data:`SEED`, uniform random actions from :data:`ACTION_SEED`).
+
+    ``before``: seeds of whole episodes the same env plays first (its simulator's buffers, reused
+    from episode to episode, then hold their data).
+    """
     env = gym.make(env_id)
+    for seed in before:
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        done = False
+        while not done:
+            _, _, term, trunc, _ = env.step(env.action_space.sample())
+            done = term or trunc
     rng = np.random.default_rng(ACTION_SEED)
     h = hashlib.sha256()
     obs, info = env.reset(seed=SEED)
@@ -129,6 +140,12 @@ def launch_digest(name: str) -> str:
 @pytest.mark.parametrize("env_id", sorted(EPISODE_DIGESTS))
 def test_episode_is_bit_for_bit_the_recorded_one(env_id):
     assert episode_digest(env_id) == EPISODE_DIGESTS[env_id]
+
+
+@pytest.mark.parametrize("env_id", ["MDEP-Randomized-v0", "MDEP-Delayed-v0", "MDEP-Identify-v0"])
+def test_episode_after_other_episodes_is_the_recorded_one(env_id):
+    """Each reset of these ids builds a simulator for its draw, on the last episode's buffers."""
+    assert episode_digest(env_id, before=(11, 12, 13)) == EPISODE_DIGESTS[env_id]
 
 
 @pytest.mark.parametrize("name", sorted(LAUNCH_DIGESTS))

@@ -101,5 +101,10 @@ SLOT_START, SLOT_INNER, SLOT_END, SLOT_MID = np.int64(0), np.int64(1), np.int64(
 NO_BAND = np.int64(0)  # nbst = 0: no frozen band statuses
 
 PIECE = {"cache": True, "nogil": True, "_nrt": False}
-"""numba options of the stepper's pieces: they allocate nothing, so they run without reference counting
+"""numba options of the stepper's pieces that do real work (they call the right-hand side or scan the
+history): compiled once each and called. They allocate nothing, so they run without reference counting
 (of their ~20 array arguments each); the scratch is allocated once per call by ``step.advance``."""
+SMALL_PIECE = {**PIECE, "inline": "always"}
+"""numba options of the small pieces, inlined where they are called: a call passes every array of its
+bundles (~10 machine words an array), which for a piece of a few lines costs more than its work
+(all pieces called: 0.92x the unsplit kernel's speed; ``benchmarks/bench_env.py --only compare``)."""

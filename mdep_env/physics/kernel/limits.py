@@ -34,6 +34,7 @@ from mdep_env.physics.kernel.layout import (
     S_FRHEAD,
     S_H,
     S_NFR,
+    SMALL_PIECE,
 )
 from mdep_env.physics.kernel.rhs import in_band
 from mdep_env.physics.kernel.tableau import kink_quadrature_error
@@ -42,7 +43,8 @@ SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % o
 
 
 @numba.njit(cache=True, _nrt=False)
-def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, mir, hist, npc, hint, bst, nbst):
+def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X, pc_Y, pc_W, npc, hint, bst,
+              nbst):
     """The step (s) from ``v`` to the first history kink inside [v, v + h] the step must not straddle.
 
     Every force jump at the sail puts a slope jump into the light reflected there, and its images
@@ -54,8 +56,6 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, mir, hist, npc, hint, bst, nbst)
     those powers would cost that quadrature more than ``rtol`` times the energy arrived so far
     ends the step. Returns ``h`` when there is none.
     """
-    sk, sp, stab, gk, gp, gtab = mir
-    pc_g, _pc_t, pc_n, pc_X, pc_Y, pc_W, _pc_lo, _pc_hi, _pc_tl, _pc_cum, _pc_E = hist
     j = find_piece(v, RIGHT, pc_g, npc, hint[0])
     if j < 0:
         return h
@@ -97,7 +97,7 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, mir, hist, npc, hint, bst, nbst)
     return h
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(**SMALL_PIECE)
 def snap_to_piece(v, h, pc_g, npc, hint):
     """``h`` shortened to end on the start of the piece that holds ``v + h``, if that keeps >= SNAP_MIN of it.
 
@@ -113,16 +113,17 @@ def snap_to_piece(v, h, pc_g, npc, hint):
 
 
 @numba.njit(cache=True, _nrt=False)
-def ground_edge_stop(v, h, stop, stop_g, edge_j, n0, ci, ctrl, mir, hist, npc, hint):
+def ground_edge_stop(v, h, stop, stop_g, n0, ci, ctrl, mir, hist, npc, hint):
     """The first crossing of M_DE's band edge (with the cut-off in force) by a component in [v, v + h].
 
     Each component's lab frequency at the ground is read from the history at both ends of the step;
     where its in-band status differs the crossing is bisected to the last digit. Returns
-    ``(h, stop, stop_g, edge_j)``, updated (``stop`` 3, ``edge_j`` the component at the sail) if
-    a crossing comes first.
+    ``(h, stop, stop_g, edge_j)``: updated (``stop`` 3, ``edge_j`` the component at the sail) if
+    a crossing comes first, else as given (``edge_j`` -1).
     """
     _sk, _sp, _stab, _gk, gp, _gtab = mir
     pc_g, _pc_t, pc_n, _pc_X, _pc_Y, pc_W, _pc_lo, _pc_hi, _pc_tl, _pc_cum, _pc_E = hist
+    edge_j = -1
     g1 = v + h
     scut = max(ctrl[2, ci], 1e-300)
     # the pieces and weights at the two ends are the same for every component (lookup_W, hoisted)
@@ -177,7 +178,9 @@ def step_limits(v, y, st, n0, ci, par, ctrl, nctrl, mir, hist, fronts, npc, hint
         h = min(h, pc_g[npc - 1, 3] - v)
         if par[P_DELAY] < 0.5:
             h = snap_to_piece(v, h, pc_g, npc, hint)
-            hk = kink_stop(v, h, y, n0, par[P_RTOL], par, ctrl, ci, mir, hist, npc, hint, bst, nbst)
+            sk, sp, stab, gk, gp, gtab = mir
+            hk = kink_stop(v, h, y, n0, par[P_RTOL], par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, hist[2], hist[3],
+                           hist[4], hist[5], npc, hint, bst, nbst)
             if hk < h:
                 h = hk
                 snapped = True
@@ -192,11 +195,11 @@ def step_limits(v, y, st, n0, ci, par, ctrl, nctrl, mir, hist, fronts, npc, hint
         stop_g = ctrl[0, ci + 1]
     edge_j = -1
     if ground_band and npc > 0:
-        h, stop, stop_g, edge_j = ground_edge_stop(v, h, stop, stop_g, edge_j, n0, ci, ctrl, mir, hist, npc, hint)
+        h, stop, stop_g, edge_j = ground_edge_stop(v, h, stop, stop_g, n0, ci, ctrl, mir, hist, npc, hint)
     return h, snapped, stop, stop_g, edge_j
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(**SMALL_PIECE)
 def aim_at_target(h, t_now, t_target, beta, dbeta_dv):
     """``(h, final)``: the step shortened to end at the sail time ``t_target`` (s) if ``h`` would pass it.
 

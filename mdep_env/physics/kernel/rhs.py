@@ -43,12 +43,14 @@ from mdep_env.physics.kernel.layout import (
 
 
 @numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its array arguments
-def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, mir, hist, npc, hint, dy, want, slot, smp, aux, bst, nbst):
+def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
+             pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
 
-    ``mir`` is the mirror bundle ``(sk, sp, stab, gk, gp, gtab)`` (sail, then M_DE, as
-    :func:`mdep_env.core.mirrors.mirror_ra` reads them), ``hist`` the history bundle of
-    :func:`mdep_env.physics.kernel.step.advance` (its first ``npc`` pieces are read).
+    The mirrors are ``(sk, sp, stab)`` (the sail's) and ``(gk, gp, gtab)`` (M_DE's), as
+    :func:`mdep_env.core.mirrors.mirror_ra` reads them; the history is its first ``npc`` pieces.
+    (Flat arrays, not the stepper's bundles: unpacking a bundle inside this hot function, or inside
+    ``limits.kink_stop``, cost 2-15 % of the kernel's time; :func:`rhs` unpacks them where inlined.)
 
     ``side`` selects one-sided limits at a discontinuity (+1 right, -1 left, 0 interior).
     ``ci`` is the control segment in force at ground time v. For a band sail, components
@@ -67,8 +69,6 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, mir, hist, npc, hint, dy, w
     newest history slot of a piece with ``pc_tl`` set is a lumped tail whose lowest and highest
     members' frequencies are ``pc_lo`` and ``pc_hi``. Returns the number of components at the sail (live or not).
     """
-    sk, sp, stab, gk, gp, gtab = mir
-    pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, _pc_cum, _pc_E = hist
     D = (1.0 - beta) / (1.0 + beta)
     sD = math.sqrt(D)
     two = par[P_K] == 2.0
@@ -171,8 +171,8 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, mir, hist, npc, hint, dy, w
         Wlo = wts[0] * pc_lo[j, 0] + wts[1] * pc_lo[j, 1] + wts[2] * pc_lo[j, 2] + wts[3] * pc_lo[j, 3]
         Whi = wts[0] * pc_hi[j, 0] + wts[1] * pc_hi[j, 1] + wts[2] * pc_hi[j, 2] + wts[3] * pc_hi[j, 3]
         if X > 0.0 and not (
-                responses_alike(Wlo, W, sD, q, focus, scut, par, mir, rtol)
-                and responses_alike(Whi, W, sD, q, focus, scut, par, mir, rtol)):
+                responses_alike(Wlo, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)
+                and responses_alike(Whi, W, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, rtol)):
             straddle = X
         if want:
             smp[5, slot, n_hist] = D * Wlo if dopp else Wlo
@@ -199,7 +199,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, mir, hist, npc, hint, dy, w
 
 
 @numba.njit(cache=True)
-def responses_alike(w1, w2, sD, q, focus, scut, par, mir, tol):
+def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, tol):
     """True if light of lab frequencies ``w1`` and ``w2`` (rad/s, on its way to M_DE) is treated alike.
 
     Alike means within ``tol`` in everything the next round trip applies to a component's power:
@@ -208,7 +208,6 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, mir, tol):
     are alike in all of these gain the same factors, so their sum and power-weighted mean frequency
     carry them (docs/solver.md, "Lumped tail").
     """
-    sk, sp, stab, gk, gp, gtab = mir
     mode = int(par[P_DIFF])
     ds = par[P_DS]
     dde = par[P_DDE]
@@ -229,3 +228,14 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, mir, tol):
 def in_band(w, p):
     """1 if ``w`` lies in the band [p[0], p[1]) of a band mirror."""
     return 1 if (p[0] <= w and (w < p[1] or p[1] == math.inf)) else 0
+
+
+@numba.njit(cache=True, inline="always")
+def rhs(v, q, beta, side, ci, par, ctrl, nctrl, mir, hist, npc, hint, dy, want, slot, samples, nbst):
+    """:func:`evaluate` on the stepper's bundles (``mir``, ``hist``, ``samples``: see
+    :mod:`mdep_env.physics.kernel.step`), inlined where it is called; returns the component count."""
+    sk, sp, stab, gk, gp, gtab = mir
+    pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, _pc_cum, _pc_E = hist
+    smp, aux, _sst, _ncs, bst = samples
+    return evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, pc_g, pc_t, pc_n, pc_X, pc_Y,
+                    pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst)

@@ -87,6 +87,7 @@ from mdep_env.physics.kernel.layout import (
     SLOT_INNER,
     SLOT_MID,
     SLOT_START,
+    SMALL_PIECE,
     ST_DONE,
     ST_FAIL,
     ST_GROW_COMPS,
@@ -98,7 +99,7 @@ from mdep_env.physics.kernel.layout import (
     ZERO_STEPS_MAX,
 )
 from mdep_env.physics.kernel.limits import aim_at_target, step_limits
-from mdep_env.physics.kernel.rhs import evaluate, in_band
+from mdep_env.physics.kernel.rhs import in_band, rhs
 from mdep_env.physics.kernel.store import store_piece
 from mdep_env.physics.kernel.tableau import (
     A21,
@@ -148,7 +149,7 @@ H_TINY = 1e-13
 
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def room(t_target, y, st, hist, fronts, rec, rec_level, hint):
     """``ST_DONE`` at the sail time ``t_target`` (s), ``ST_GROW_*`` if an array is full, else ``GO_ON``."""
     v = st[S_V]
@@ -172,10 +173,10 @@ def room(t_target, y, st, hist, fronts, rec, rec_level, hint):
 @numba.njit(**PIECE)
 def start_values(v, ci, y, st, k1, par, ctrl, nctrl, mir, hist, npc, hint, samples):
     """The derivative ``k1`` at the node (right limits; unless the last step's end left it) and its component count."""
-    smp, aux, _sst, ncs, bst = samples
+    ncs = samples[3]
     if st[S_FSAL] < 0.5:
-        ncs[0] = evaluate(v, y[IQ], y[IB], RIGHT, ci, par, ctrl, nctrl, mir, hist, npc, hint, k1, YES, SLOT_START,
-                          smp, aux, bst, NO_BAND)
+        ncs[0] = rhs(v, y[IQ], y[IB], RIGHT, ci, par, ctrl, nctrl, mir, hist, npc, hint, k1, YES, SLOT_START,
+                     samples, NO_BAND)
         st[S_NEVAL] += 1
         st[S_FSAL] = 1.0
     else:
@@ -183,7 +184,7 @@ def start_values(v, ci, y, st, k1, par, ctrl, nctrl, mir, hist, npc, hint, sampl
     return ncs[0]
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def freeze_band_status(n0, sp, samples):
     """Each component's sail band status at the step's start (right limits), frozen for the whole step; their count."""
     smp, _aux, _sst, _ncs, bst = samples
@@ -192,7 +193,7 @@ def freeze_band_status(n0, sp, samples):
     return n0
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def hold_step(y, n0, samples, ks, work):
     """A zero-length step (coincident events): the end is the start, nothing integrated."""
     smp, aux, _sst, ncs, _bst = samples
@@ -216,33 +217,32 @@ def rk_stages(v, h, vend, ci, y, st, par, ctrl, nctrl, mir, hist, npc, hint, sam
     The stages inside the step are interior evaluations; the last two sit at its end ``vend``
     (exactly the stop, where there is one), left limits.
     """
-    smp, aux, _sst, ncs, bst = samples
+    ncs = samples[3]
     k1, k2, k3, k4, k5, k6, k7 = ks
     ynew, ytmp, _kd = work
     for i in range(NY):
         ytmp[i] = y[i] + h * A21 * k1[i]
-    evaluate(v + C2 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k2, NO, SLOT_INNER,
-             smp, aux, bst, nbst)
+    rhs(v + C2 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k2, NO, SLOT_INNER,
+        samples, nbst)
     for i in range(NY):
         ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-    evaluate(v + C3 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k3, NO, SLOT_INNER,
-             smp, aux, bst, nbst)
+    rhs(v + C3 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k3, NO, SLOT_INNER,
+        samples, nbst)
     for i in range(NY):
         ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-    evaluate(v + C4 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k4, NO, SLOT_INNER,
-             smp, aux, bst, nbst)
+    rhs(v + C4 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k4, NO, SLOT_INNER,
+        samples, nbst)
     for i in range(NY):
         ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-    evaluate(v + C5 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k5, NO, SLOT_INNER,
-             smp, aux, bst, nbst)
+    rhs(v + C5 * h, ytmp[IQ], ytmp[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k5, NO, SLOT_INNER,
+        samples, nbst)
     for i in range(NY):
         ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-    evaluate(vend, ytmp[IQ], ytmp[IB], LEFT, ci, par, ctrl, nctrl, mir, hist, npc, hint, k6, NO, SLOT_INNER,
-             smp, aux, bst, nbst)
+    rhs(vend, ytmp[IQ], ytmp[IB], LEFT, ci, par, ctrl, nctrl, mir, hist, npc, hint, k6, NO, SLOT_INNER, samples, nbst)
     for i in range(NY):
         ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-    ncs[3] = evaluate(vend, ynew[IQ], ynew[IB], LEFT, ci, par, ctrl, nctrl, mir, hist, npc, hint, k7, YES, SLOT_END,
-                      smp, aux, bst, nbst)
+    ncs[3] = rhs(vend, ynew[IQ], ynew[IB], LEFT, ci, par, ctrl, nctrl, mir, hist, npc, hint, k7, YES, SLOT_END,
+                 samples, nbst)
     st[S_NEVAL] += 6
 
 
@@ -369,24 +369,24 @@ def interior_samples(v, h, ci, y, st, par, ctrl, nctrl, mir, hist, npc, hint, sa
 
     Returns the component count at the midpoint; ``work[2]`` is left holding the midpoint state.
     """
-    smp, aux, sst, ncs, bst = samples
+    _smp, _aux, sst, ncs, _bst = samples
     k1, k2, k3, k4, k5, k6, k7 = ks
     ynew, _ytmp, kd = work
     for s, th_ in ((1, L1), (2, L2)):
         dense(y, ynew, k1, k3, k4, k5, k6, k7, h, th_, kd, 2)
-        ncs[s] = evaluate(v + th_ * h, kd[IQ], kd[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k2, YES,
-                          s, smp, aux, bst, nbst)
+        ncs[s] = rhs(v + th_ * h, kd[IQ], kd[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k2, YES, s,
+                     samples, nbst)
         sst[s, 0] = v + th_ * h
         sst[s, 1] = kd[IQ]
         sst[s, 2] = kd[IB]
     dense(y, ynew, k1, k3, k4, k5, k6, k7, h, 0.5, kd, 2)
-    nm = evaluate(v + 0.5 * h, kd[IQ], kd[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k2, YES, SLOT_MID,
-                  smp, aux, bst, nbst)
+    nm = rhs(v + 0.5 * h, kd[IQ], kd[IB], INSIDE, ci, par, ctrl, nctrl, mir, hist, npc, hint, k2, YES, SLOT_MID,
+             samples, nbst)
     st[S_NEVAL] += 3
     return nm
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def history_error(v, h, vend, nm, rtol, y, k1, samples, work, gq, sx):
     """Error norm of the new piece's interpolant: the reflected power's cubic through the four samples at the midpoint.
 
@@ -414,7 +414,7 @@ def history_error(v, h, vend, nm, rtol, y, k1, samples, work, gq, sx):
     return err_h
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def hold_samples(v, y, n0, samples):
     """The inner samples of a zero-length step: the start's."""
     smp, aux, sst, ncs, _bst = samples
@@ -430,7 +430,7 @@ def hold_samples(v, y, n0, samples):
         sst[s, 2] = y[IB]
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def sample_temperatures(st, aux, th_p, th_c):
     """The sail's temperature at the step's four samples: the peaks, and the new node's."""
     for s in range(4):
@@ -442,7 +442,7 @@ def sample_temperatures(st, aux, th_p, th_c):
     st[S_T_NODE] = temperature_from_table(aux[3, 2], th_p, th_c)
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def take_node(v_end, y, st, samples, ks, work):
     """Move to the step's end: state, derivative (first same as last), node read-outs, components created."""
     smp, aux, _sst, ncs, _bst = samples
@@ -466,7 +466,7 @@ def take_node(v_end, y, st, samples, ks, work):
             st[S_NCREATED] = top
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def next_step_size(h, err, stop, final, snapped, st):
     """The proposed next step (``st[S_H]``): PI control on the error norm, no growth right after a rejection.
 
@@ -494,7 +494,7 @@ def node_fronts(v_end, stop, edge_j, y, st, k1, par, ctrl, nctrl, mir, hist, fro
     if any of those components carries power, the change comes back as a front one round trip
     later (ground time ``v + 2 q / c``), one component up (or as the lumped tail).
     """
-    smp, aux, _sst, ncs, bst = samples
+    smp, _aux, _sst, ncs, _bst = samples
     pc_n, pc_tl = hist[2], hist[8]
     fr_g, fr_j = fronts
     st[S_LUMPN] = 0.0
@@ -504,8 +504,7 @@ def node_fronts(v_end, stop, edge_j, y, st, k1, par, ctrl, nctrl, mir, hist, fro
         for i in range(nl):
             smp[c, 2, i] = smp[c, 3, i]  # keep the left limits for the alive check
     npc2 = int(st[S_NPC])
-    nr = evaluate(v_end, y[IQ], y[IB], RIGHT, ci2, par, ctrl, nctrl, mir, hist, npc2, hint, k1, YES, SLOT_START, smp,
-                  aux, bst, NO_BAND)
+    nr = rhs(v_end, y[IQ], y[IB], RIGHT, ci2, par, ctrl, nctrl, mir, hist, npc2, hint, k1, YES, SLOT_START, samples, NO_BAND)
     st[S_NEVAL] += 1
     st[S_NCOMP0] = nr
     g_img = v_end + 2.0 * y[IQ] / C
@@ -535,7 +534,7 @@ def node_fronts(v_end, stop, edge_j, y, st, k1, par, ctrl, nctrl, mir, hist, fro
             insert_front(g_img, min(jlos + 1, tail_index(pc_n, pc_tl, npc2)), fr_g, fr_j, st)
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def carry_end_samples(st, samples):
     """A smooth node: the step's end samples are the next step's start (first same as last)."""
     smp, aux, _sst, ncs, _bst = samples
@@ -548,7 +547,7 @@ def carry_end_samples(st, samples):
     st[S_NCOMP0] = nr
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def record_node(v_end, disc, y, st, samples, rec, rec_c, rec_level):
     """Append the new node to the records (with ``rec_level`` > 1 its spectrum: left limits at a discontinuity)."""
     smp, _aux, _sst, ncs, _bst = samples

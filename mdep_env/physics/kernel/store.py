@@ -12,11 +12,11 @@ import numba
 
 from mdep_env.core.constants import C_M_S as C
 from mdep_env.physics.kernel.history import insert_front, piece_integral
-from mdep_env.physics.kernel.layout import NSMP, P_MERGE, P_PTOL, PIECE, S_DROP, S_LUMPN, S_MERR, S_NPC
+from mdep_env.physics.kernel.layout import NSMP, P_MERGE, P_PTOL, PIECE, S_DROP, S_LUMPN, S_MERR, S_NPC, SMALL_PIECE
 from mdep_env.physics.kernel.tail import lump_tail
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def piece_keys(npc, ptol, samples, hist):
     """Piece ``npc``'s ground and sail times, its samples padded to one count; the components it keeps (power > ptol)."""
     smp, _aux, sst, ncs, _bst = samples
@@ -39,7 +39,7 @@ def piece_keys(npc, ptol, samples, hist):
     return nn, keep
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def piece_values(npc, nn, keep, samples, hist, vals):
     """Copy the kept components' samples into piece ``npc``; ``(energy kept, energy dropped)`` (J, Gauss quadrature)."""
     smp, _aux, _sst, ncs, _bst = samples
@@ -67,16 +67,17 @@ def piece_values(npc, nn, keep, samples, hist, vals):
     return e_keep, e_drop
 
 
-@numba.njit(**PIECE)
+@numba.njit(**SMALL_PIECE)
 def piece_tail(npc, keep, ci, st, par, ctrl, mir, hist, fronts, samples):
     """Lump piece ``npc``'s oldest components into a tail where allowed, flag it, and put a front where its slots change."""
     sst = samples[2]
-    _pc_g, _pc_t, pc_n, _pc_X, _pc_Y, pc_W, pc_lo, pc_hi, pc_tl, _pc_cum, _pc_E = hist
-    pc_g = hist[0]
+    pc_g, _pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, _pc_cum, _pc_E = hist
     mcap = int(par[P_MERGE])
     target = int(st[S_LUMPN])
     if mcap > 0 and keep > mcap and target >= 0:
-        pc_n[npc] = lump_tail(npc, keep, mcap, target, sst, ctrl[2, ci], ctrl[3, ci], par, mir, hist, st)
+        sk, sp, stab, gk, gp, gtab = mir
+        pc_n[npc] = lump_tail(npc, keep, mcap, target, sst, ctrl[2, ci], ctrl[3, ci], par, sk, sp, stab, gk, gp, gtab,
+                              pc_X, pc_Y, pc_W, pc_lo, pc_hi, st)
         if target == 0:
             st[S_LUMPN] = pc_n[npc] if pc_n[npc] < keep else -1
     nt = pc_n[npc]

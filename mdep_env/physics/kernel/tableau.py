@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from mdep_env.physics.kernel.layout import I_ARR, I_GDEP, I_GLOST, IB, IQ, S_REJ_B, S_REJ_E, S_REJ_Q
+from mdep_env.physics.kernel.layout import I_ARR, I_GDEP, I_GLOST, IB, IQ, S_REJ_B, S_REJ_E, S_REJ_Q, SMALL_PIECE
 
 A21 = 1 / 5
 A31, A32 = 3 / 40, 9 / 40
@@ -34,7 +34,7 @@ GL_W = np.array([0.11846344252809454, 0.23931433524968324, 0.28444444444444444, 
                  0.11846344252809454])
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(**SMALL_PIECE)
 def rk_error(h, y, ynew, ks, rtol):
     """Error norm of a Dormand-Prince step of ``h`` from ``y`` to ``ynew`` (stage derivatives ``ks``), and its cause.
 

@@ -17,7 +17,8 @@ LUMP_PAYS = 4.0  # lump only components whose power outlives merge_after round t
 
 
 @numba.njit(cache=True)
-def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, mir, hist, st):
+def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, gtab, pc_X, pc_Y, pc_W,
+              pc_lo, pc_hi, st):
     """Lump the newest slots of piece ``npc`` (``n`` of them) into one tail, down to ``mcap`` slots.
 
     ``target`` > 0: the decision was taken at the first piece since the last front, and this piece
@@ -41,7 +42,6 @@ def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, mir, hist, st):
     lumping short-lived components costs more steps than it saves. Powers add (so the ledger's sums
     are unchanged), the frequency becomes the power-weighted mean. Returns the slots left.
     """
-    _pc_g, _pc_t, _pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, _pc_tl, _pc_cum, _pc_E = hist
     tol = par[P_RTOL]
     scut = max(scut_ratio, 1e-300)
     b = par[P_B]
@@ -65,9 +65,11 @@ def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, mir, hist, st):
                 q = sst[s, 1]
                 trips = min(max(par[P_TF] - (sst[s, 0] + q / C), 0.0) * C / (2.0 * q), life)
                 wlo *= math.exp(trips * math.log(sD * sD))
-            if not (responses_alike(wi, pc_W[npc, t, s], sD, sst[s, 1], focus, scut, par, mir, tol)
-                    and responses_alike(wi, pc_lo[npc, s], sD, sst[s, 1], focus, scut, par, mir, tol)
-                    and responses_alike(wi, wlo, sD, sst[s, 1], focus, scut, par, mir, tol)):
+            if not (responses_alike(wi, pc_W[npc, t, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk, gp,
+                                    gtab, tol)
+                    and responses_alike(wi, pc_lo[npc, s], sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk,
+                                        gp, gtab, tol)
+                    and responses_alike(wi, wlo, sD, sst[s, 1], focus, scut, par, sk, sp, stab, gk, gp, gtab, tol)):
                 return n
         for s in range(4):
             xi = pc_X[npc, i, s]
