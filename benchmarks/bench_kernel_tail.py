@@ -2,6 +2,7 @@
 
     python benchmarks/bench_kernel_tail.py                                   # MDEP-v0, Delayed, Identify
     python benchmarks/bench_kernel_tail.py --ids MDEP-v0 --episodes 40
+    PYTHONPATH=/path/to/other/tree python benchmarks/bench_kernel_tail.py   # another tree's kernel, same script
 
 One env per id, uniform random actions (numpy, fixed seeds), whole episodes. Each env step's
 time inside the kernel (the Simulator's calls of ``kernel.advance``: every kernel call of the
@@ -12,7 +13,9 @@ kernel time per env step, the share of the total from the costliest 10 % of step
 steps do differently (steps, evaluations, components, pieces: medians, costly tenth against the
 rest), the time per evaluation, and the ceiling: ``cores / mean kernel time`` env steps/s, what
 N episodes on that many cores can reach at best with no Python at all (the batched env's bar
-is 20,000 steps/s on MDEP-v0 and 10,000 on Delayed and Identify at N = 64, 2 cores).
+is 20,000 steps/s on MDEP-v0 and 10,000 on Delayed and Identify at N = 64, 2 cores). Last, the CPU
+time of one ``reset`` (mean of ``--resets`` resets with new seeds, the env stepped once between them),
+the per-episode Python a batched env still runs on one thread.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-import mdep_env  # noqa: F401 - registers the ids
+import mdep_env  # registers the ids
 from mdep_env.physics import cavity
 from mdep_env.physics import kernel as K
 
@@ -69,6 +72,22 @@ def profile(env_id: str, episodes: int, seed0: int) -> dict[str, np.ndarray]:
     return {"t": r[:, 0], "steps": r[:, 1], "rej": r[:, 2], "evals": r[:, 3], "comps": r[:, 4], "pieces": r[:, 5]}
 
 
+def reset_cost_ms(env_id: str, resets: int, seed0: int) -> float:
+    """Mean process CPU time of ``MDEPEnv.reset`` (ms), each after one step of the previous episode."""
+    env = gym.make(env_id)
+    zero = env.action_space.low * 0.0
+    env.reset(seed=seed0)
+    env.step(zero)
+    spent = 0.0
+    for k in range(resets):
+        c = time.process_time()
+        env.reset(seed=seed0 + 1 + k)
+        spent += time.process_time() - c
+        env.step(zero)
+    env.close()
+    return 1e3 * spent / resets
+
+
 def report(env_id: str, p: dict[str, np.ndarray], cores: int) -> None:
     t = p["t"] * 1e6
     order = np.argsort(t)
@@ -94,10 +113,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=30)
     ap.add_argument("--seed", type=int, default=500)
     ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--resets", type=int, default=100)
     args = ap.parse_args(argv)
     print(f"CPUs: {os.cpu_count()}, load average at start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     for env_id in args.ids.split(","):
         report(env_id, profile(env_id, args.episodes, args.seed), args.cores)
+        print(f"    reset: {reset_cost_ms(env_id, args.resets, args.seed):.2f} ms CPU ({mdep_env.__file__})")
     return 0
 
 

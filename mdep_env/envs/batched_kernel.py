@@ -19,6 +19,11 @@ calls) grows it; the slot's step then resumes where it stopped (the ``I_PHASE`` 
 ``I_PENDING`` state below), so the kernel sees the same calls with the same arrays as in the
 single env.
 
+numba links the kernel's compiled code into :func:`step_slots` and caches the result keyed on this
+file alone: a changed kernel (``mdep_env/physics/kernel/``) with this file unchanged would load the
+old kernel from the cache. Whoever changes the kernel in place deletes the ``*.nbi``/``*.nbc`` files
+of ``mdep_env/envs/__pycache__`` (an install or a checkout that rewrites this file invalidates them).
+
 Buffers travel in four typed lists, ``slot * width + field``: 1-D float64 (:data:`F1`), 2-D
 float64 (:data:`F2`), 3-D float64 (:data:`F3`) and 1-D int64 (:data:`I1`). Scalars of each slot
 are rows of ``ep`` (float64, ``E_*``) and ``ei`` (int64, ``I_*``); results rows of ``out``
