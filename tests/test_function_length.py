@@ -13,8 +13,9 @@ ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 120
 
 ALLOWED = {
-    # the compiled stepper and its right-hand side: another helper splits the kernel this session (issue 27)
-    "mdep_env/physics/kernel.py": {"_advance_steps", "evaluate"},
+    # the right-hand side is the kernel's hottest function: split into calls it ran 7-15 % slower
+    # (bundles crossing a call; docs/architecture.md, "The compiled kernel")
+    "mdep_env/physics/kernel/rhs.py": {"evaluate"},
 }
 
 

@@ -10,9 +10,8 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import mdep_env  # noqa: F401 - registers the ids
-from agents.controllers.learned import SafetyMarginReward
 from agents.vec_env import MDEPBatchedVecEnv, WrapperChain
-from agents.wrappers import ResidualFeedbackWrapper
+from agents.wrappers import ResidualFeedbackWrapper, SafetyMarginReward
 
 
 def _equal(a, b, path=""):
