@@ -63,6 +63,12 @@ _LAGRANGIAN_KEYS = frozenset(
         "lagrangian_max",
         "cost_gamma",
         "cost_gae_lambda",
+        "overheat_cost",
+        "pid_kp",
+        "pid_ki",
+        "pid_kd",
+        "action_log_std_init",
+        "action_mean_init",
     }
 )
 _SAC_KEYS = frozenset(
@@ -292,6 +298,18 @@ _CHECKS["ppo_lagrangian"] = {
     "cost_margin": ((lambda v: _is_num(v) and 0.0 <= v < 1.0), "a number in [0, 1)"),
     "lagrangian_init": _at_least(0.0),
     "lagrangian_lr": _at_least(0.0),
+    "overheat_cost": _at_least(0.0),
+    "pid_kp": ((lambda v: v is None or (_is_num(v) and v >= 0)), "a number >= 0 or null"),
+    "pid_ki": ((lambda v: v is None or (_is_num(v) and v >= 0)), "a number >= 0 or null"),
+    "pid_kd": ((lambda v: v is None or (_is_num(v) and v >= 0)), "a number >= 0 or null"),
+    "action_log_std_init": (
+        (lambda v: v is None or (isinstance(v, list) and all(_is_num(x) and -10 <= x <= 2 for x in v))),
+        "null or a list of numbers in [-10, 2], one per action entry",
+    ),
+    "action_mean_init": (
+        (lambda v: v is None or (isinstance(v, list) and all(_is_num(x) and -1 <= x <= 1 for x in v))),
+        "null or a list of numbers in [-1, 1], one per action entry",
+    ),
     "lagrangian_max": ((lambda v: v is None or (_is_num(v) and v > 0)), "a number > 0 or null"),
     "cost_gamma": ((lambda v: v is None or (_is_num(v) and 0.0 < v <= 1.0)), "a number in (0, 1] or null"),
     "cost_gae_lambda": ((lambda v: v is None or (_is_num(v) and 0.0 < v <= 1.0)), "a number in (0, 1] or null"),

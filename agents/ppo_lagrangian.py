@@ -41,7 +41,7 @@ from stable_baselines3.common.utils import obs_as_tensor
 
 from agents.warm_start import imitation_coef
 
-__all__ = ["PPOLagrangian", "step_cost", "update_multiplier"]
+__all__ = ["PPOLagrangian", "step_cost", "update_multiplier", "update_pid_multiplier"]
 
 COST_ADV_STD_FLOOR = 1e-2
 """Floor of the cost advantages' std when standardising: a rollout without cost has A_C ~ critic noise,
@@ -49,14 +49,21 @@ which must not be blown up to unit variance."""
 
 
 def step_cost(
-    T_peak_step_K: float | None, T_limit_K: float | None, margin: float, failed: bool = False, failure_cost: float = 0.0
+    T_peak_step_K: float | None,
+    T_limit_K: float | None,
+    margin: float,
+    failed: bool = False,
+    failure_cost: float = 0.0,
+    overheat_cost: float = 0.0,
 ) -> float:
     """The constraint cost of one step: ``min(1, max(0, T_peak_step / T_limit - margin) / (1 - margin))``, plus
-    ``failure_cost`` if the sail was destroyed in it; 0 without a limit."""
+    ``overheat_cost`` if the step's peak is past the limit (the benchmark's violation), plus ``failure_cost``
+    if the sail was destroyed in it; 0 without a limit."""
     if T_peak_step_K is None or not T_limit_K:
         return 0.0
-    c = min(1.0, max(0.0, float(T_peak_step_K) / float(T_limit_K) - margin) / (1.0 - margin))
-    return c + (failure_cost if failed else 0.0)
+    ratio = float(T_peak_step_K) / float(T_limit_K)
+    c = min(1.0, max(0.0, ratio - margin) / (1.0 - margin))
+    return c + (overheat_cost if ratio > 1.0 else 0.0) + (failure_cost if failed else 0.0)
 
 
 def update_multiplier(lam: float, ep_cost_mean: float, cost_limit: float, lr: float, lam_max: float | None) -> float:
@@ -66,33 +73,80 @@ def update_multiplier(lam: float, ep_cost_mean: float, cost_limit: float, lr: fl
     return min(lam, lam_max) if lam_max is not None else lam
 
 
+def update_pid_multiplier(
+    integral: float,
+    prev_cost: float | None,
+    ep_cost_mean: float,
+    cost_limit: float,
+    kp: float,
+    ki: float,
+    kd: float,
+    lam_max: float | None,
+) -> tuple[float, float]:
+    """One update of the PID Lagrange multiplier (Stooke, Achiam & Abbeel 2020, "Responsive Safety in
+    Reinforcement Learning by PID Lagrangian Methods", Algorithm 2; OmniSafe's ``PIDLagrangian`` without
+    its EMAs and delay): ``(lambda, integral)`` after a rollout whose ended episodes cost ``ep_cost_mean``.
+
+    Plain gradient ascent is an integral controller alone: the multiplier grows while the cost is over
+    budget and comes down by only ``lr (d - J_C)`` an update once it is under, so an early excess (episode
+    costs ~50 against a budget of 1 in the pilots) left it at its cap long after the policy was safe. The
+    proportional term answers the present excess and vanishes with it; the integral (kept in
+    ``[0, lambda_max]``: no wind-up past the cap) settles the multiplier where the cost meets the budget;
+    the derivative term answers a rising cost (only rising: a falling one must not pull the multiplier
+    below the integral's level)::
+
+        delta = J_C - d
+        I' = clip(I + ki delta, 0, lambda_max)
+        lambda = clip(kp delta + I' + kd max(0, J_C - J_C,prev), 0, lambda_max)
+    """
+    delta = ep_cost_mean - cost_limit
+    hi = np.inf if lam_max is None else lam_max
+    integral = float(min(max(integral + ki * delta, 0.0), hi))
+    rise = 0.0 if prev_cost is None else max(0.0, ep_cost_mean - prev_cost)
+    return float(min(max(kp * delta + integral + kd * rise, 0.0), hi)), integral
+
+
 class _CostRecorder:
     """Collects each step's cost (from ``info``) and the costs of the episodes that end, during a rollout."""
 
-    def __init__(self, margin: float, failure_cost: float) -> None:
-        self.margin, self.failure_cost = margin, failure_cost
+    def __init__(self, margin: float, failure_cost: float, overheat_cost: float = 0.0) -> None:
+        self.margin, self.failure_cost, self.overheat_cost = margin, failure_cost, overheat_cost
         self.costs: list[np.ndarray] = []
         self.episode_costs: list[float] = []
+        self.episode_overheated: list[bool] = []
         self._running: np.ndarray | None = None
+        self._hot: np.ndarray | None = None
 
     def start_rollout(self, n_envs: int) -> None:
         self.costs = []
         self.episode_costs = []
+        self.episode_overheated = []
         if self._running is None or len(self._running) != n_envs:
             self._running = np.zeros(n_envs)
+            self._hot = np.zeros(n_envs, bool)
 
     def record(self, infos, dones) -> None:
         c = np.array(
             [
-                step_cost(i.get("T_peak_step_K"), i.get("T_limit_K"), self.margin, bool(i.get("failed")), self.failure_cost)
+                step_cost(
+                    i.get("T_peak_step_K"),
+                    i.get("T_limit_K"),
+                    self.margin,
+                    bool(i.get("failed")),
+                    self.failure_cost,
+                    self.overheat_cost,
+                )
                 for i in infos
             ]
         )
         self.costs.append(c)
         self._running += c
+        self._hot |= np.array([bool(i.get("overheated")) for i in infos])
         for k in np.flatnonzero(dones):
             self.episode_costs.append(float(self._running[k]))
+            self.episode_overheated.append(bool(self._hot[k]))
             self._running[k] = 0.0
+            self._hot[k] = False
 
 
 class PPOLagrangian(PPO):
@@ -110,6 +164,18 @@ class PPOLagrangian(PPO):
         Initial multiplier, its step per unit of excess episode cost, its upper bound (None: none).
     cost_gamma, cost_gae_lambda : float
         Discount and GAE lambda of the cost advantages (None: PPO's ``gamma`` and ``gae_lambda``).
+    overheat_cost : float
+        Added to the cost of a step whose peak is past ``T_limit`` (a violation in the benchmark).
+    pid_kp, pid_ki, pid_kd : float, optional
+        Gains of the PID multiplier (:func:`update_pid_multiplier`, per unit of excess episode cost); given, they replace the
+        gradient step (``lagrangian_lr`` unused), ``lagrangian_init`` is the integral's start.
+    action_log_std_init : list of float, optional
+        The initial log-std of each action entry (SB3's ``log_std_init`` is one number for all): exploration
+        on the cut-off costs more than on the power (a cut-off below the Doppler threshold destroys the sail).
+    action_mean_init : list of float, optional
+        The initial bias of the action head, i.e. the starting policy's mean action in [-1, 1] (SB3 initialises
+        the head's weights with gain 0.01, so the mean is this bias in every state): a cool first launch
+        instead of half power, which overheats most launches (docs/learning.md, round 4).
     """
 
     def __init__(
@@ -124,6 +190,12 @@ class PPOLagrangian(PPO):
         lagrangian_max: float | None = 100.0,
         cost_gamma: float | None = None,
         cost_gae_lambda: float | None = None,
+        overheat_cost: float = 0.0,
+        pid_kp: float | None = None,
+        pid_ki: float | None = None,
+        pid_kd: float | None = None,
+        action_log_std_init: list[float] | None = None,
+        action_mean_init: list[float] | None = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
@@ -137,6 +209,14 @@ class PPOLagrangian(PPO):
         self.lagrangian_max = None if lagrangian_max is None else float(lagrangian_max)
         self.cost_gamma = cost_gamma
         self.cost_gae_lambda = cost_gae_lambda
+        self.overheat_cost = float(overheat_cost)
+        # plain floats (saved in the zip's JSON, restored on resume): the gains, the integral, the last cost
+        self.use_pid = any(g is not None for g in (pid_kp, pid_ki, pid_kd))
+        self.pid_kp, self.pid_ki, self.pid_kd = (0.0 if g is None else float(g) for g in (pid_kp, pid_ki, pid_kd))
+        self.pid_integral = float(lagrangian_init)
+        self.pid_prev_cost: float | None = None
+        self.action_log_std_init = None if action_log_std_init is None else [float(v) for v in action_log_std_init]
+        self.action_mean_init = None if action_mean_init is None else [float(v) for v in action_mean_init]
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)
 
     # ----------------------------------------------------------------- model and saving
@@ -152,7 +232,18 @@ class PPOLagrangian(PPO):
         layers.append(th.nn.Linear(n_in, 1))
         self.cost_critic = th.nn.Sequential(th.nn.Flatten(), *layers).to(self.device)
         self.cost_optimizer = th.optim.Adam(self.cost_critic.parameters(), lr=self.lr_schedule(1.0))
-        self._cost_recorder = _CostRecorder(self.cost_margin, self.failure_cost)
+        self._cost_recorder = _CostRecorder(self.cost_margin, self.failure_cost, self.overheat_cost)
+        n_act = int(pol.log_std.numel())
+        for name, values, param in (
+            ("action_log_std_init", self.action_log_std_init, pol.log_std),
+            ("action_mean_init", self.action_mean_init, pol.action_net.bias),
+        ):
+            if values is None:
+                continue
+            if len(values) != n_act:
+                raise ValueError(f"PPOLagrangian: {name} has {len(values)} entries; the action has {n_act}")
+            with th.no_grad():
+                param.copy_(th.as_tensor(values, dtype=param.dtype))
 
     def _excluded_save_params(self) -> list[str]:
         # the imitation reference is re-attached from the warm_start section on resume (agents.warm_start)
@@ -226,10 +317,19 @@ class PPOLagrangian(PPO):
         rec = self._cost_recorder
         if rec.episode_costs:
             jc = float(np.mean(rec.episode_costs))
-            self.lagrangian_multiplier = update_multiplier(
-                self.lagrangian_multiplier, jc, self.cost_limit, self.lagrangian_lr, self.lagrangian_max
-            )
+            if self.use_pid:
+                self.lagrangian_multiplier, self.pid_integral = update_pid_multiplier(
+                    self.pid_integral, self.pid_prev_cost, jc, self.cost_limit,
+                    self.pid_kp, self.pid_ki, self.pid_kd, self.lagrangian_max,
+                )
+                self.pid_prev_cost = jc
+                self.logger.record("lagrangian/pid_integral", self.pid_integral)
+            else:
+                self.lagrangian_multiplier = update_multiplier(
+                    self.lagrangian_multiplier, jc, self.cost_limit, self.lagrangian_lr, self.lagrangian_max
+                )
             self.logger.record("lagrangian/ep_cost_mean", jc)
+            self.logger.record("lagrangian/overheated_fraction", float(np.mean(rec.episode_overheated)))
         adv_c, ret_c = self._cost_advantages()
         lam = self.lagrangian_multiplier
         buf = self.rollout_buffer

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import mdep_env  # noqa: F401
-from agents.ppo_lagrangian import PPOLagrangian, step_cost, update_multiplier
+from agents.ppo_lagrangian import PPOLagrangian, step_cost, update_multiplier, update_pid_multiplier
 from agents.train import train
 
 TASK = "MDEP-Delayed-v0"
@@ -38,6 +38,37 @@ def test_step_cost_is_the_margin_to_the_limit():
     assert step_cost(1600.0, 1000.0, 0.98, failed=True, failure_cost=100.0) == 101.0
     assert step_cost(970.0, 1000.0, 0.98) == 0.0
     assert step_cost(None, 1000.0, 0.98) == 0.0 and step_cost(990.0, None, 0.98) == 0.0
+
+
+def test_step_cost_adds_the_overheat_cost_only_past_the_limit():
+    assert step_cost(1000.0, 1000.0, 0.9, overheat_cost=5.0) == pytest.approx(1.0)  # at the limit: not a violation
+    assert step_cost(1000.5, 1000.0, 0.9, overheat_cost=5.0) == pytest.approx(6.0)
+    assert step_cost(950.0, 1000.0, 0.9, overheat_cost=5.0) == pytest.approx(0.5)
+    assert step_cost(1600.0, 1000.0, 0.9, failed=True, failure_cost=50.0, overheat_cost=5.0) == pytest.approx(56.0)
+
+
+def test_the_pid_multiplier_against_a_hand_computation():
+    kp, ki, kd, d = 0.05, 0.002, 0.02, 1.0
+    # rollout 1: J_C = 51 (excess 50), no previous cost: I = 0.1, lambda = 2.5 + 0.1
+    lam, i = update_pid_multiplier(0.0, None, 51.0, d, kp, ki, kd, 5.0)
+    assert (lam, i) == pytest.approx((2.6, 0.1))
+    # rollout 2: J_C = 61 (rising by 10): I = 0.1 + 0.12 = 0.22, lambda = 3.0 + 0.22 + 0.2
+    lam, i = update_pid_multiplier(i, 51.0, 61.0, d, kp, ki, kd, 5.0)
+    assert (lam, i) == pytest.approx((3.42, 0.22))
+    # rollout 3: J_C = 0 (falling: no derivative term): I = 0.22 - 0.002, lambda = -0.05 + 0.218
+    lam, i = update_pid_multiplier(i, 61.0, 0.0, d, kp, ki, kd, 5.0)
+    assert (lam, i) == pytest.approx((0.168, 0.218))
+    # the gradient step on the same history: 5 (capped) after rollout 2, 5 - 0.1 after rollout 3
+    g = 0.0
+    for jc in (51.0, 61.0, 0.0):
+        g = update_multiplier(g, jc, d, 0.1, 5.0)
+    assert g == pytest.approx(4.9) and g > 25 * lam
+    # the integral is kept in [0, lambda_max] (no wind-up), lambda too; at the budget, lambda is the integral
+    lam, i = update_pid_multiplier(4.9, None, 1e6, d, kp, ki, kd, 5.0)
+    assert lam == 5.0 and i == 5.0
+    lam, i = update_pid_multiplier(0.001, None, 0.0, d, kp, ki, kd, 5.0)
+    assert lam == 0.0 and i == 0.0
+    assert update_pid_multiplier(0.3, 1.0, 1.0, d, kp, ki, kd, 5.0) == pytest.approx((0.3, 0.3))
 
 
 def _hp(**kw) -> dict:
@@ -140,6 +171,38 @@ def test_train_runs_it_from_yaml_logs_lambda_and_the_run_acts_on_the_ground_view
         obs, _, te, tr, _ = wrapped.step(a_run)
         if te or tr:
             break
+
+
+def test_a_pid_run_trains_from_yaml_and_its_multiplier_state_survives_saving(tmp_path):
+    from agents.artifacts import load_model
+
+    agents = {"algo": "ppo_lagrangian", "eval_freq": 64, "n_eval_episodes": 1}
+    hp = _hp(cost_limit=0.0, cost_margin=0.0, pid_kp=0.1, pid_ki=0.05, pid_kd=0.0, overheat_cost=1.0,
+             action_log_std_init=[-1.0, -4.0, -4.0])
+    run = train({TASK: hp, "agents": agents}, out=tmp_path / "pid_s0", progress_bar=False, verbose=0)
+    rows = list(csv.DictReader(open(run / "progress.csv")))
+    integrals = [float(r["lagrangian/pid_integral"]) for r in rows if r.get("lagrangian/pid_integral")]
+    assert integrals and integrals[-1] > 0.0  # every step costs (margin 0, budget 0): the integral rose
+    model = load_model(run / "model.zip", "ppo_lagrangian")
+    assert model.use_pid and (model.pid_kp, model.pid_ki, model.pid_kd) == (0.1, 0.05, 0.0)
+    assert model.pid_integral > 0.0 and model.pid_prev_cost is not None and model.overheat_cost == 1.0
+    # a fresh model starts from the per-action log-std of the config (SB3's log_std_init is one number)
+    # and from the per-action mean of the config in every state (the head's weights start at gain 0.01)
+    env = gym.make(TASK, overrides={"launch.t_final_s": 50.0}, control_interval_s=5.0)
+    fresh = PPOLagrangian(
+        "MlpPolicy", env, action_log_std_init=[-1.0, -4.0, -4.0], action_mean_init=[-0.7, 0.0, 0.0],
+        n_steps=32, batch_size=32, seed=3,
+    )
+    np.testing.assert_allclose(fresh.policy.log_std.detach().numpy(), [-1.0, -4.0, -4.0])
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        a, _ = fresh.predict(obs, deterministic=True)
+        np.testing.assert_allclose(a, [-0.7, 0.0, 0.0], atol=0.05)
+        obs, *_ = env.step(a)
+    with pytest.raises(ValueError, match="action_log_std_init has 2 entries; the action has 3"):
+        PPOLagrangian("MlpPolicy", fresh.env, action_log_std_init=[-1.0, -4.0], n_steps=32, batch_size=32)
+    with pytest.raises(ValueError, match="action_mean_init has 1 entries; the action has 3"):
+        PPOLagrangian("MlpPolicy", fresh.env, action_mean_init=[0.0], n_steps=32, batch_size=32)
 
 
 CONFIGS = [
