@@ -213,6 +213,8 @@ CONFIGS = [
     "delayed_warm_start",
     "delayed_warm_start_quiet_cutoff",
     "delayed_warm_start_no_constraint",
+    "delayed_pid",
+    "delayed_pid_cool_start",
 ]
 
 
@@ -238,5 +240,11 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
         "delayed_warm_start": {"normalize"},
         "delayed_warm_start_quiet_cutoff": {"normalize", "lagrangian_lr", "lagrangian_max"},
         "delayed_warm_start_no_constraint": {"normalize", "lagrangian_lr", "lagrangian_max"},
+        # round 4: the PID multiplier, the batch; and the cool start (initial action mean and log-std)
+        "delayed_pid": {"lagrangian_lr", "lagrangian_max", "pid_kp", "pid_ki", "pid_kd", "n_envs", "batch_size"},
+        "delayed_pid_cool_start": {
+            "lagrangian_lr", "lagrangian_max", "pid_kp", "pid_ki", "pid_kd", "n_envs", "batch_size", "n_steps",
+            "policy_kwargs", "action_log_std_init", "action_mean_init",
+        },
     }
     assert differ <= allowed.get(name, set())
