@@ -69,6 +69,7 @@ _LAGRANGIAN_KEYS = frozenset(
         "pid_kd",
         "action_log_std_init",
         "action_mean_init",
+        "pid_relative",
     }
 )
 _SAC_KEYS = frozenset(
@@ -299,6 +300,7 @@ _CHECKS["ppo_lagrangian"] = {
     "lagrangian_init": _at_least(0.0),
     "lagrangian_lr": _at_least(0.0),
     "overheat_cost": _at_least(0.0),
+    "pid_relative": ((lambda v: isinstance(v, bool)), "true or false"),
     "pid_kp": ((lambda v: v is None or (_is_num(v) and v >= 0)), "a number >= 0 or null"),
     "pid_ki": ((lambda v: v is None or (_is_num(v) and v >= 0)), "a number >= 0 or null"),
     "pid_kd": ((lambda v: v is None or (_is_num(v) and v >= 0)), "a number >= 0 or null"),

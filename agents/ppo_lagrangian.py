@@ -82,6 +82,7 @@ def update_pid_multiplier(
     ki: float,
     kd: float,
     lam_max: float | None,
+    relative: bool = False,
 ) -> tuple[float, float]:
     """One update of the PID Lagrange multiplier (Stooke, Achiam & Abbeel 2020, "Responsive Safety in
     Reinforcement Learning by PID Lagrangian Methods", Algorithm 2; OmniSafe's ``PIDLagrangian`` without
@@ -98,8 +99,17 @@ def update_pid_multiplier(
         delta = J_C - d
         I' = clip(I + ki delta, 0, lambda_max)
         lambda = clip(kp delta + I' + kd max(0, J_C - J_C,prev), 0, lambda_max)
+
+    ``relative=True`` puts the relative excess ``delta = (J_C - d) / (J_C + d)`` in [-1, 1] in place of
+    ``J_C - d``: the cost is at least 0 and the budget near it (1 a launch), while an excess runs to
+    ~50 (round 4 of docs/learning.md), so on the absolute excess the integral winds up ~50 times faster
+    than it unwinds (an integral gain of 0.01 took it to its cap within 30 updates and it would take 500
+    to come down); on the relative one a cost at 0 lowers it as fast as a cost far over budget raises
+    it. The derivative term stays on the absolute rise of the cost.
     """
     delta = ep_cost_mean - cost_limit
+    if relative:
+        delta = delta / (ep_cost_mean + cost_limit) if ep_cost_mean + cost_limit > 0.0 else 0.0
     hi = np.inf if lam_max is None else lam_max
     integral = float(min(max(integral + ki * delta, 0.0), hi))
     rise = 0.0 if prev_cost is None else max(0.0, ep_cost_mean - prev_cost)
@@ -169,6 +179,8 @@ class PPOLagrangian(PPO):
     pid_kp, pid_ki, pid_kd : float, optional
         Gains of the PID multiplier (:func:`update_pid_multiplier`, per unit of excess episode cost); given, they replace the
         gradient step (``lagrangian_lr`` unused), ``lagrangian_init`` is the integral's start.
+    pid_relative : bool
+        The PID on the relative excess ``(J_C - d) / (J_C + d)`` instead of ``J_C - d``.
     action_log_std_init : list of float, optional
         The initial log-std of each action entry (SB3's ``log_std_init`` is one number for all): exploration
         on the cut-off costs more than on the power (a cut-off below the Doppler threshold destroys the sail).
@@ -194,6 +206,7 @@ class PPOLagrangian(PPO):
         pid_kp: float | None = None,
         pid_ki: float | None = None,
         pid_kd: float | None = None,
+        pid_relative: bool = False,
         action_log_std_init: list[float] | None = None,
         action_mean_init: list[float] | None = None,
         _init_setup_model: bool = True,
@@ -213,6 +226,7 @@ class PPOLagrangian(PPO):
         # plain floats (saved in the zip's JSON, restored on resume): the gains, the integral, the last cost
         self.use_pid = any(g is not None for g in (pid_kp, pid_ki, pid_kd))
         self.pid_kp, self.pid_ki, self.pid_kd = (0.0 if g is None else float(g) for g in (pid_kp, pid_ki, pid_kd))
+        self.pid_relative = bool(pid_relative)
         self.pid_integral = float(lagrangian_init)
         self.pid_prev_cost: float | None = None
         self.action_log_std_init = None if action_log_std_init is None else [float(v) for v in action_log_std_init]
@@ -320,7 +334,7 @@ class PPOLagrangian(PPO):
             if self.use_pid:
                 self.lagrangian_multiplier, self.pid_integral = update_pid_multiplier(
                     self.pid_integral, self.pid_prev_cost, jc, self.cost_limit,
-                    self.pid_kp, self.pid_ki, self.pid_kd, self.lagrangian_max,
+                    self.pid_kp, self.pid_ki, self.pid_kd, self.lagrangian_max, self.pid_relative,
                 )
                 self.pid_prev_cost = jc
                 self.logger.record("lagrangian/pid_integral", self.pid_integral)

@@ -6,7 +6,10 @@
 #   within 300k steps it had not come down);
 # * exploration on the power only (log-std -3: 0.025 in power fraction), none to speak of on the cut-off and focus;
 # * 1024 steps an update (16 envs x 64) instead of 4096: four times as many updates for the same steps.
-# And the PID integral gain 0.01 (0.002 left the multiplier at 0.6 with the episode cost at 0).
+# And the PID on the relative excess (J_C - d) / (J_C + d) in [-1, 1] (pid_relative): on the absolute excess the
+# integral winds up ~50 x faster than it unwinds (the cost is >= 0 with a budget of 1, the excess runs to ~50); an
+# integral gain of 0.002 left the multiplier at 0.6 with the episode cost at 0, one of 0.01 took it to its cap of 5
+# in 30 updates.
 #   python -m agents.train --config configs/ppo_lagrangian/delayed_pid_cool_start.yaml --seed 0 \
 #       --out runs/lag_pid_cool_s0 --n-timesteps 600000 --progress lines --verbose 0
 MDEP-Delayed-v0:
@@ -28,9 +31,10 @@ MDEP-Delayed-v0:
   failure_cost: 100.0     # the step that destroys the sail (> 1500 K, the env ends the launch)
   lagrangian_init: 0.0
   lagrangian_max: 5.0     # both advantages are standardised: at 5 the cost outweighs the reward 5:1
-  pid_kp: 0.05            # per unit of excess mean episode cost: an excess of 20 alone gives lambda 1
-  pid_ki: 0.01            # the integral: 0.01 an update per unit of excess (0.002 left lambda at 0.6 with the cost at 0)
-  pid_kd: 0.02            # on a rising episode cost only
+  pid_kp: 1.0             # per unit of relative excess: lambda 0.9 at 20 x the budget, -1 (clipped at 0) at no cost
+  pid_ki: 0.05            # the integral: +-0.05 an update at most (100 updates from 0 to the cap and back)
+  pid_kd: 0.02            # on a rising episode cost only (absolute)
+  pid_relative: true
   normalize: "dict(norm_obs=True, norm_reward=True, gamma=0.995)"
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   action_log_std_init: [-3.0, -5.0, -5.0]   # power std 0.05 (0.025 in power fraction); the cut-off and focus barely explore

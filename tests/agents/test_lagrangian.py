@@ -69,6 +69,12 @@ def test_the_pid_multiplier_against_a_hand_computation():
     lam, i = update_pid_multiplier(0.001, None, 0.0, d, kp, ki, kd, 5.0)
     assert lam == 0.0 and i == 0.0
     assert update_pid_multiplier(0.3, 1.0, 1.0, d, kp, ki, kd, 5.0) == pytest.approx((0.3, 0.3))
+    # on the relative excess (J_C - d) / (J_C + d): J_C = 19 -> 0.9; J_C = 0 -> -1, as strong the other way
+    lam, i = update_pid_multiplier(1.0, None, 19.0, d, 1.0, 0.05, 0.0, 5.0, relative=True)
+    assert (lam, i) == pytest.approx((0.9 + 1.045, 1.045))
+    lam, i = update_pid_multiplier(i, 19.0, 0.0, d, 1.0, 0.05, 0.0, 5.0, relative=True)
+    assert (lam, i) == pytest.approx((0.0, 0.995))  # 0.995 - 1 clipped at 0
+    assert update_pid_multiplier(0.5, None, 0.0, 0.0, 1.0, 0.05, 0.0, 5.0, relative=True) == (0.5, 0.5)  # 0 / 0: no excess
 
 
 def _hp(**kw) -> dict:
@@ -177,14 +183,14 @@ def test_a_pid_run_trains_from_yaml_and_its_multiplier_state_survives_saving(tmp
     from agents.artifacts import load_model
 
     agents = {"algo": "ppo_lagrangian", "eval_freq": 64, "n_eval_episodes": 1}
-    hp = _hp(cost_limit=0.0, cost_margin=0.0, pid_kp=0.1, pid_ki=0.05, pid_kd=0.0, overheat_cost=1.0,
+    hp = _hp(cost_limit=0.0, cost_margin=0.0, pid_kp=0.1, pid_ki=0.05, pid_kd=0.0, overheat_cost=1.0, pid_relative=True,
              action_log_std_init=[-1.0, -4.0, -4.0])
     run = train({TASK: hp, "agents": agents}, out=tmp_path / "pid_s0", progress_bar=False, verbose=0)
     rows = list(csv.DictReader(open(run / "progress.csv")))
     integrals = [float(r["lagrangian/pid_integral"]) for r in rows if r.get("lagrangian/pid_integral")]
     assert integrals and integrals[-1] > 0.0  # every step costs (margin 0, budget 0): the integral rose
     model = load_model(run / "model.zip", "ppo_lagrangian")
-    assert model.use_pid and (model.pid_kp, model.pid_ki, model.pid_kd) == (0.1, 0.05, 0.0)
+    assert model.use_pid and (model.pid_kp, model.pid_ki, model.pid_kd) == (0.1, 0.05, 0.0) and model.pid_relative
     assert model.pid_integral > 0.0 and model.pid_prev_cost is not None and model.overheat_cost == 1.0
     # a fresh model starts from the per-action log-std of the config (SB3's log_std_init is one number)
     # and from the per-action mean of the config in every state (the head's weights start at gain 0.01)
@@ -244,7 +250,7 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
         "delayed_pid": {"lagrangian_lr", "lagrangian_max", "pid_kp", "pid_ki", "pid_kd", "n_envs", "batch_size"},
         "delayed_pid_cool_start": {
             "lagrangian_lr", "lagrangian_max", "pid_kp", "pid_ki", "pid_kd", "n_envs", "batch_size", "n_steps",
-            "policy_kwargs", "action_log_std_init", "action_mean_init",
+            "policy_kwargs", "action_log_std_init", "action_mean_init", "pid_relative",
         },
     }
     assert differ <= allowed.get(name, set())
