@@ -221,6 +221,7 @@ CONFIGS = [
     "delayed_warm_start_no_constraint",
     "delayed_pid",
     "delayed_pid_cool_start",
+    "delayed_pid_overheat10",
 ]
 
 
@@ -251,6 +252,10 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
         "delayed_pid_cool_start": {
             "lagrangian_lr", "lagrangian_max", "pid_kp", "pid_ki", "pid_kd", "n_envs", "batch_size", "n_steps",
             "policy_kwargs", "action_log_std_init", "action_mean_init", "pid_relative",
+        },
+        "delayed_pid_overheat10": {
+            "lagrangian_lr", "lagrangian_max", "pid_kp", "pid_ki", "pid_kd", "n_envs", "batch_size", "n_steps",
+            "policy_kwargs", "action_log_std_init", "action_mean_init", "pid_relative", "overheat_cost",
         },
     }
     assert differ <= allowed.get(name, set())
