@@ -103,9 +103,10 @@ def update_pid_multiplier(
     ``relative=True`` puts the relative excess ``delta = (J_C - d) / (J_C + d)`` in [-1, 1] in place of
     ``J_C - d``: the cost is at least 0 and the budget near it (1 a launch), while an excess runs to
     ~50 (round 4 of docs/learning.md), so on the absolute excess the integral winds up ~50 times faster
-    than it unwinds (an integral gain of 0.01 took it to its cap within 30 updates and it would take 500
-    to come down); on the relative one a cost at 0 lowers it as fast as a cost far over budget raises
-    it. The derivative term stays on the absolute rise of the cost.
+    than it unwinds (with an integral gain of 0.01 it was at 4.6 after 81 updates, the multiplier at its
+    cap of 5 after 90, and with no cost at all it comes down by 0.01 an update); on the relative one a
+    cost at 0 lowers it as fast as a cost far over budget raises it. The derivative term stays on the
+    absolute rise of the cost.
     """
     delta = ep_cost_mean - cost_limit
     if relative:

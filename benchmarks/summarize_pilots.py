@@ -4,7 +4,8 @@
 
 Per run: the config's algo and input wrapper, steps, wall time, steps/s, and every 8th update of
 ``progress.csv`` (env steps, training episode return of the last 100 launches, ``lagrangian/lambda``,
-``lagrangian/ep_cost_mean``, the action std) plus the evaluation callback's means.
+``lagrangian/ep_cost_mean``, the action std, and where logged the PID integral and the fraction of training
+launches overheated) plus the evaluation callback's means.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ KEYS = {
     "lambda": "lagrangian/lambda",
     "ep_cost": "lagrangian/ep_cost_mean",
     "std": "train/std",
+    "pid_integral": "lagrangian/pid_integral",
+    "overheated_fraction": "lagrangian/overheated_fraction",
     "imitation_coef": "warm_start/imitation_coef",
 }
 

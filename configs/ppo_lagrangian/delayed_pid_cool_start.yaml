@@ -8,15 +8,15 @@
 # * 1024 steps an update (16 envs x 64) instead of 4096: four times as many updates for the same steps.
 # And the PID on the relative excess (J_C - d) / (J_C + d) in [-1, 1] (pid_relative): on the absolute excess the
 # integral winds up ~50 x faster than it unwinds (the cost is >= 0 with a budget of 1, the excess runs to ~50); an
-# integral gain of 0.002 left the multiplier at 0.6 with the episode cost at 0, one of 0.01 took it to its cap of 5
-# in 30 updates.
+# integral gain of 0.002 left the multiplier at 0.6 with the episode cost at 0, one of 0.01 took the integral to 4.6
+# in 81 updates and the multiplier to its cap of 5 (it falls by at most 0.01 an update).
 #   python -m agents.train --config configs/ppo_lagrangian/delayed_pid_cool_start.yaml --seed 0 \
 #       --out runs/lag_pid_cool_s0 --n-timesteps 600000 --progress lines --verbose 0
 MDEP-Delayed-v0:
   n_envs: 16
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
-  n_steps: 64             # x 16 envs = 1024 steps per update (an update each ~6 launches a env: PPO moves the mean ~std x sqrt(2 KL) an update)
+  n_steps: 64             # x 16 envs = 1024 steps per update (every 0.64 launches: PPO moves the mean ~std x sqrt(2 KL) an update)
   batch_size: 256
   n_epochs: 10
   gamma: 0.995

@@ -9,7 +9,7 @@ MDEP-Delayed-v0:
   n_envs: 16
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
-  n_steps: 64             # x 16 envs = 1024 steps per update (an update each ~6 launches a env: PPO moves the mean ~std x sqrt(2 KL) an update)
+  n_steps: 64             # x 16 envs = 1024 steps per update (every 0.64 launches: PPO moves the mean ~std x sqrt(2 KL) an update)
   batch_size: 256
   n_epochs: 10
   gamma: 0.995
