@@ -10,11 +10,11 @@ OUT=out
 T0=$SECONDS
 stage() { printf '\n== stage %s (expected %s; %d s so far)\n' "$1" "$2" "$((SECONDS - T0))"; }
 
-stage "1/6: set up .venv (CPU torch 2.13.0, then the package)" "3-6 min fresh (348 s on a loaded machine), ~20 s when installed"
+stage "1/6: set up .venv (CPU torch 2.13.0, then the package)" "2-6 min fresh (132 s on a quiet machine, 348 s loaded), ~20 s when installed"
 bash ./setup.sh
 
 stage "2/6: compile the simulator and env kernels (numba; cached in __pycache__ after the first run)" \
-      "2-4 min the first time (219 s loaded), ~5 s after"
+      "40 s-4 min the first time (40 s quiet, 219 s loaded), ~5 s after"
 echo "compiling numba kernels: nothing else prints until this finishes ..."
 .venv/bin/python - <<'PY'
 import time
@@ -31,14 +31,14 @@ PY
 stage "3/6: the nominal MDEP-v0 episode, every policy (deterministic: one episode each)" "~30 s, mostly loading"
 .venv/bin/python -m agents.evaluate --episodes 1 --scenarios MDEP-v0 --out "$OUT/agents/nominal"
 
-stage "4/6: 100 randomised launches (MDEP-Randomized-v0, seeds 0-99), every policy" "2-3 min"
+stage "4/6: 100 randomised launches (MDEP-Randomized-v0, seeds 0-99), every policy" "40 s-3 min"
 .venv/bin/python -m agents.evaluate --episodes 100 --scenarios MDEP-Randomized-v0 --out "$OUT/agents/randomized"
 
 stage "5/6: the seed protocol's figures of merit (mdep simulate)" "~5 s"
 .venv/bin/mdep simulate "$@"
 .venv/bin/mdep simulate seed --json > "$OUT/simulate_seed.json"
 
-stage "6/6: the seed paper's figures 1-6 (mdep figures)" "~70 s"
+stage "6/6: the seed paper's figures 1-6 (mdep figures)" "25-70 s"
 .venv/bin/mdep figures --out "$OUT/figures" --quiet
 
 printf '\n== done in %d s\n' "$((SECONDS - T0))"
