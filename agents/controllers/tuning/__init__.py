@@ -5,6 +5,11 @@ Objective of every search: the mean over the tuning episodes of the *safe* Delta
 overheats any launch pays for it. Tuning seeds are ``0 .. n-1`` (held-out evaluation starts at
 10,000). The shipped results are ``configs/tasks/<task id>.json``; ``python -m agents.controllers.tuning``
 regenerates them into the user cache (:mod:`agents.cache`), which is read on top of the shipped copies.
+
+This package's ``__init__`` is the library the controllers tune with (seeds, objective, grid search,
+the store of results); the command line is :mod:`agents.controllers.tuning.__main__`, which imports
+the controllers it tunes. Kept apart, the import runs one way: ``__main__`` -> ``constant``,
+``thermostat`` -> this library, never back.
 """
 
 from __future__ import annotations
@@ -71,30 +76,3 @@ def save_tuned(env_id: str, key: str, value: dict[str, Any]) -> None:
     data = load_user("tuning", f"{env_id}.json")
     data[key] = value
     save_cached("tuning", f"{env_id}.json", data)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: regenerate configs/tasks/*.json."""
-    from mdep_env.cli_errors import ArgumentParser
-    from mdep_env.envs.tasks import TASKS
-
-    ap = ArgumentParser(prog="python -m agents.controllers.tuning", description=main.__doc__)
-    ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
-    ap.add_argument("--only", nargs="+", default=["best_constant", "thermostat", "predictive_thermostat"])
-    a = ap.parse_args(argv)
-    from agents.controllers import constant, thermostat
-
-    for tid in a.tasks:
-        for kind in a.only:
-            if kind == "best_constant":
-                out = constant.tune(tid)
-            else:
-                out = thermostat.tune(tid, kind)
-            print(tid, kind, out["best"], f"{out['search_s']:.0f} s", flush=True)
-    return 0
-
-
-if __name__ == "__main__":
-    from mdep_env.cli_errors import run_command
-
-    raise SystemExit(run_command(main, "python -m agents.controllers.tuning"))
