@@ -1,22 +1,26 @@
-"""Reference launch controllers, all with the env-side :class:`agents.controllers.ground.Policy` interface.
+"""Reference launch controllers by name (:data:`BASELINES`, :func:`make_baseline`), all run by the one runner.
 
 1. :class:`SeedProtocol` - the seed's protocol: full power, cut-off w_L/2, optimal focus.
-2. :class:`ConstantProtocol` - constant power fraction and cut-off; :func:`search_best_constant`
-   finds the pair with the highest Delta v/c whose peak temperature stays below the limit
-   over the whole nominal launch (cached in ``configs/ppo/baselines.json``).
-3. :class:`FeedbackHeuristic` - a thermostat on the laser power that accounts for the light-time
-   latency, and a cut-off tracking 0.5 / sqrt(D(beta)) with a margin. It reads the physical
-   values in ``info`` (T_peak_step_K, T_limit_K, beta, light_time_s, t_s), the true present
-   state of the sail (as the env's reward does), not the observation.
-4. :class:`OpenLoopSchedule` - a piecewise-constant power schedule in time (10 segments) and a
-   cut-off schedule in time (a margin times the threshold on the nominal beta(t)), optimised
-   offline on the nominal scenario by :func:`optimise_open_loop` (cached like 2).
+2. ``best_constant`` - :class:`agents.controllers.constant.Constant` with the pair
+   :func:`search_best_constant` finds: the highest Delta v/c whose peak temperature stays below the
+   limit over the whole nominal launch (the search is :func:`agents.controllers.constant.search`;
+   cached in ``configs/ppo/baselines.json``).
+3. ``feedback`` - :class:`agents.controllers.thermostat.FeedbackHeuristic`: a thermostat on the laser
+   power that accounts for the light-time latency, and a cut-off tracking 0.5 / sqrt(D(beta)) with a
+   margin. It reads the physical values in ``info`` (T_peak_step_K, T_limit_K, beta, light_time_s,
+   t_s), the true present state of the sail (as the env's reward does), not the observation.
+4. ``open_loop`` - :class:`agents.controllers.open_loop.OpenLoopSchedule`: a piecewise-constant power
+   schedule in time (10 segments) and a cut-off schedule in time (a margin times the threshold on the
+   nominal beta(t)), optimised offline on the nominal scenario by
+   :func:`~agents.controllers.open_loop.optimise_open_loop` (cached like 2).
+5. :class:`HandSchedule` - the hand-made schedule of docs/env.md (0.7 for t < 30 s, then 1.0;
+   cut-off 1.01 x threshold).
 
-:class:`FeedbackHeuristic` lives in :mod:`agents.controllers.thermostat` beside the ground-view
-thermostats, :class:`OpenLoopSchedule` and :func:`optimise_open_loop` in
-:mod:`agents.controllers.open_loop`; they stay importable here. Also :class:`HandSchedule`, the hand-made
-schedule of docs/env.md (0.7 for t < 30 s, then 1.0;
-cut-off 1.01 x threshold), and :func:`make_baseline` / :data:`BASELINES` by name.
+The seed protocol, the hand schedule and the feedback heuristic have the env-side
+:class:`agents.controllers.ground.Policy` interface (``reset(env)``, ``predict(obs, info)``); the
+constant is a :class:`~agents.controllers.ground.GroundPolicy`. The old names ``ConstantProtocol``
+(now :class:`~agents.controllers.constant.Constant`, the same class), ``FeedbackHeuristic``,
+``OpenLoopSchedule`` and the open-loop helpers stay importable here for one release.
 """
 
 from __future__ import annotations
@@ -30,7 +34,9 @@ import numpy as np
 from agents.cache import BASELINES_PATH as CACHE_PATH
 from agents.cache import load_baselines as load_cache
 from agents.cache import save_baselines
-from agents.controllers.ground import Policy, cutoff_threshold, run_episode
+from agents.controllers.constant import Constant, search
+from agents.controllers.constant import Constant as ConstantProtocol  # the old name, one release
+from agents.controllers.ground import GroundPolicy, Policy, cutoff_threshold
 from agents.controllers.open_loop import (
     OPEN_LOOP_EDGES,
     OpenLoopSchedule,
@@ -74,22 +80,6 @@ class SeedProtocol(Policy):
         return {"power_fraction": 1.0, "cutoff_ratio": 0.5, "focus_ratio": 1.0}
 
 
-class ConstantProtocol(Policy):
-    """Constant power fraction and cut-off ratio, optimal focus."""
-
-    name = "constant"
-
-    def __init__(self, power_fraction: float, cutoff_ratio: float, name: str | None = None) -> None:
-        super().__init__()
-        self.power_fraction = float(power_fraction)
-        self.cutoff_ratio = float(cutoff_ratio)
-        if name:
-            self.name = name
-
-    def controls(self, obs, info):
-        return {"power_fraction": self.power_fraction, "cutoff_ratio": self.cutoff_ratio, "focus_ratio": 1.0}
-
-
 class HandSchedule(Policy):
     """docs/env.md's hand schedule: power 0.7 for t < 30 s then 1.0; cut-off 1.01 x 0.5/sqrt(D(beta))."""
 
@@ -110,12 +100,11 @@ class HandSchedule(Policy):
 def search_best_constant(
     env_id: str = "MDEP-v0", cutoffs=None, tol: float = 2e-3, safety: float = 0.999, verbose: bool = False
 ) -> dict[str, Any]:
-    """Best safe constant protocol: for each cut-off, bisect the highest power fraction whose peak
-    temperature stays below ``safety x T_limit`` over the whole launch (and is not terminated);
-    return the pair with the highest Delta v/c.
+    """Best safe constant protocol of the nominal launch (seed 0): for each cut-off, the highest power
+    fraction whose peak temperature stays below ``safety x T_limit`` over the whole launch (and is not
+    terminated), by :func:`agents.controllers.constant.search`; the pair with the highest Delta v/c.
 
-    The peak temperature grows with the power at a fixed cut-off, so bisection applies. A
-    cut-off below the threshold at the final beta kills the sail late in the launch whatever the
+    A cut-off below the threshold at the final beta kills the sail late in the launch whatever the
     power; such cut-offs give low powers and lose. ~20 cut-offs x 9 bisections, ~10 s.
     """
     import mdep_env  # noqa: F401  (registers the ids)
@@ -124,37 +113,11 @@ def search_best_constant(
     cutoffs = np.round(np.arange(0.52, 0.701, 0.01), 4) if cutoffs is None else cutoffs
     rows = []
     t0 = time.time()
-    for c in cutoffs:
-        lo, hi = 0.0, 1.0
-        best = None
-
-        def safe(p, c=c):
-            r = run_episode(env, ConstantProtocol(p, c), 0)
-            ok = (not r.terminated) and (r.T_limit_K is None or r.T_peak_K < safety * r.T_limit_K)
-            return ok, r
-
-        ok, r = safe(1.0)
-        if ok:
-            best = (1.0, r)
-        else:
-            while hi - lo > tol:
-                mid = 0.5 * (lo + hi)
-                ok, r = safe(mid)
-                if ok:
-                    lo, best = mid, (mid, r)
-                else:
-                    hi = mid
-        if best is not None:
-            rows.append(
-                {
-                    "power_fraction": round(best[0], 6),
-                    "cutoff_ratio": float(c),
-                    "delta_v_over_c": best[1].delta_v_over_c,
-                    "T_peak_K": best[1].T_peak_K,
-                }
-            )
-            if verbose:
-                print(rows[-1])
+    for c, p, (r,) in search(env, env_id, [0], cutoffs, tol, safety):
+        rows.append({"power_fraction": round(p, 6), "cutoff_ratio": float(c),
+                     "delta_v_over_c": r.delta_v_over_c, "T_peak_K": r.T_peak_K})
+        if verbose:
+            print(rows[-1])
     env.close()
     top = max(rows, key=lambda r: r["delta_v_over_c"])
     return {**top, "env_id": env_id, "safety": safety, "grid": rows, "search_s": time.time() - t0}
@@ -163,13 +126,13 @@ def search_best_constant(
 # ---------------------------------------------------------------- cache and names
 
 
-def best_constant(recompute: bool = False) -> ConstantProtocol:
+def best_constant(recompute: bool = False) -> Constant:
     cache = load_cache()
     if recompute or "best_constant" not in cache:
         cache["best_constant"] = search_best_constant()
         save_baselines(cache)
     bc = cache["best_constant"]
-    return ConstantProtocol(bc["power_fraction"], bc["cutoff_ratio"], name="best_constant")
+    return Constant(bc["power_fraction"], bc["cutoff_ratio"], name="best_constant")
 
 
 BASELINES = {
@@ -182,7 +145,7 @@ BASELINES = {
 """Baseline names for :mod:`agents.evaluate` (each a zero-argument factory)."""
 
 
-def make_baseline(name: str) -> Policy:
+def make_baseline(name: str) -> GroundPolicy:
     if name not in BASELINES:
         raise KeyError(f"unknown baseline {name!r}; known: {', '.join(BASELINES)}")
     pol = BASELINES[name]()

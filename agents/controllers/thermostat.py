@@ -27,13 +27,17 @@ import numpy as np
 from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView, Policy, cutoff_threshold
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
 
-__all__ = ["FeedbackHeuristic", "PredictiveThermostat", "Thermostat", "tune"]
+__all__ = ["CutoffTracker", "FeedbackHeuristic", "PredictiveThermostat", "Thermostat", "limit_rise", "seen_power", "tune"]
 
 T_BG_K = 3.0  # background temperature of the band model (K): negligible against T^4 at 500+ K
 
 
-class _CutoffTracker:
-    """The tracking cut-off shared by the thermostats (seen beta, extrapolated)."""
+class CutoffTracker:
+    """The tracking cut-off shared by the thermostats (also the env-side :class:`FeedbackHeuristic`) and the MPCs.
+
+    The beta the sail will have when the light now leaving M_DE reaches it: the last beta extrapolated
+    at its rate of rise over a look-ahead; the cut-off is ``margin x 0.5 / sqrt(D(beta ahead))``.
+    """
 
     def __init__(self, margin: float) -> None:
         self.margin = float(margin)
@@ -42,14 +46,37 @@ class _CutoffTracker:
     def reset(self) -> None:
         self._prev = None
 
-    def cutoff(self, view: GroundView, dt: float) -> float:
+    def beta_ahead(self, t_s: float, beta: float, ahead_s: float) -> float:
+        """``beta`` (at time ``t_s``, s) extrapolated ``ahead_s`` seconds at the rise rate since the last newer time."""
         rate = 0.0
-        if self._prev is not None and view.t_seen_s > self._prev[0] + 1e-9:
-            rate = max(0.0, (view.beta_seen - self._prev[1]) / (view.t_seen_s - self._prev[0]))
-        if self._prev is None or view.t_seen_s > self._prev[0] + 1e-9:
-            self._prev = (view.t_seen_s, view.beta_seen)
+        if self._prev is not None and t_s > self._prev[0] + 1e-9:
+            rate = max(0.0, (beta - self._prev[1]) / (t_s - self._prev[0]))
+        if self._prev is None or t_s > self._prev[0] + 1e-9:
+            self._prev = (t_s, beta)
+        return beta + rate * ahead_s
+
+    def cutoff(self, view: GroundView, dt: float) -> float:
+        """The cut-off for a ground view: the seen beta extrapolated over ``(t - t_seen) + q/c + dt``."""
         ahead = (view.t_s - view.t_seen_s) + view.light_time_seen_s + dt
-        return self.margin * cutoff_threshold(view.beta_seen + rate * ahead)
+        return self.margin * cutoff_threshold(self.beta_ahead(view.t_seen_s, view.beta_seen, ahead))
+
+
+_CutoffTracker = CutoffTracker  # the name mpc.py and robust_mpc.py import (to move to the public one)
+
+
+def seen_power(p_cause: float, T_target_K: float, T_seen_K: float, p_min: float) -> float:
+    """The thermostat law, ``p_cause (T_target / T_seen)^4`` clipped to [p_min, 1].
+
+    ``T^4`` scales with the absorbed power, so the power that produced the seen temperature, scaled by
+    the fourth power of the temperature ratio, would bring the sail to ``T_target``. Taken from the
+    command that caused the measurement, not the last one, the commands in flight do not compound.
+    """
+    return float(np.clip(p_cause * (T_target_K / T_seen_K) ** 4, p_min, 1.0))
+
+
+def limit_rise(p: float, last: float, max_rise: float, p_min: float) -> float:
+    """``p`` capped at ``max_rise`` times the last command (and never below ``p_min`` by the cap)."""
+    return min(p, max(max_rise * last, p_min))
 
 
 def _launch_power(setup: GroundSetup) -> float:
@@ -95,7 +122,7 @@ class Thermostat(GroundPolicy):
             float(max_rise),
             float(p_min),
         )
-        self._cut = _CutoffTracker(margin)
+        self._cut = CutoffTracker(margin)
 
     def reset(self, setup=None) -> None:
         super().reset(setup)
@@ -115,10 +142,9 @@ class Thermostat(GroundPolicy):
             if p_cause < 1e-3:
                 p = self.p_blind
             else:
-                p = p_cause * (self.target * st.T_limit_K / view.T_peak_seen_K) ** 4
-                p = float(np.clip(p, self.p_min, 1.0))
+                p = seen_power(p_cause, self.target * st.T_limit_K, view.T_peak_seen_K, self.p_min)
         if last is not None:
-            p = min(p, max(self.max_rise * last, self.p_min))
+            p = limit_rise(p, last, self.max_rise, self.p_min)
         return {
             "power_fraction": float(np.clip(p, 0.0, 1.0)),
             "cutoff_ratio": self._cut.cutoff(view, st.control_interval_s),
@@ -150,7 +176,7 @@ class PredictiveThermostat(GroundPolicy):
     ) -> None:
         super().__init__()
         self.target, self.g_prior, self.bounces, self.memory = float(target), float(g_prior), int(bounces), int(memory)
-        self._cut = _CutoffTracker(margin)
+        self._cut = CutoffTracker(margin)
 
     def reset(self, setup=None) -> None:
         super().reset(setup)
@@ -248,7 +274,7 @@ class FeedbackHeuristic(Policy):
     def reset(self, env=None):  # the env, or its GroundSetup
         super().reset(env)
         self._hist: list[tuple[float, float]] = []  # (ground time of command, power)
-        self._prev: tuple[float, float] | None = None  # (t, beta)
+        self._trend = CutoffTracker(self.margin)  # its beta trend (the margin is read from self.margin)
 
     def _commanded_at(self, t_ground: float) -> float:
         p = self._hist[0][1]
@@ -271,14 +297,10 @@ class FeedbackHeuristic(Policy):
             # the step just ended ran from t - dt to t; its light left the ground about q/c earlier
             dt = t - self._hist[-1][0]
             p_sail = max(self._commanded_at(t - 0.5 * dt - lt), 1e-3)
-            p = p_sail * (self.target * lim / max(tpk, 1.0)) ** 4
-            p = min(p, self.max_rise * self._hist[-1][1])
-            p = float(np.clip(p, self.p_min, 1.0))
-        rate = 0.0
-        if self._prev is not None and t > self._prev[0]:
-            rate = max(0.0, (beta - self._prev[1]) / (t - self._prev[0]))
-        self._prev = (t, beta)
-        c = self.margin * cutoff_threshold(beta + rate * lt)
+            # clipping before the rise cap (as Thermostat does) gives the very same number as capping first
+            p = seen_power(p_sail, self.target * lim, max(tpk, 1.0), self.p_min)
+            p = limit_rise(p, self._hist[-1][1], self.max_rise, self.p_min)
+        c = self.margin * cutoff_threshold(self._trend.beta_ahead(t, beta, lt))
         self._hist.append((t, p))
         return {"power_fraction": p, "cutoff_ratio": c, "focus_ratio": 1.0}
 

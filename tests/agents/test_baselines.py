@@ -7,6 +7,7 @@ import pytest
 import mdep_env  # noqa: F401
 from agents.baselines import BASELINES, ConstantProtocol, FeedbackHeuristic, load_cache, make_baseline
 from agents.common import cutoff_threshold, run_episode
+from agents.controllers.ground import PrivilegedPolicy, decode, setup_of
 from mdep_env.envs.registration import ENV_IDS
 
 
@@ -20,10 +21,12 @@ def test_every_baseline_runs_on_every_scenario(env_id, name, short_kwargs):
     assert rec.t_s[-1] == pytest.approx(50.0) or rec.terminated
     assert np.isfinite(rec.delta_v_over_c) and rec.delta_v_over_c > 0
     assert rec.laser_energy_J > 0
-    # the action stays in the env's Box
+    # the action stays in the env's Box (asked as the runner asks: the ground view, and info if privileged)
     obs, info = env.reset(seed=3)
-    pol.reset(env)
-    a = pol.predict(obs, info)
+    setup = setup_of(env, env_id)
+    pol.reset(setup)
+    view = decode(obs, setup, 0.0, 0, [])
+    a = pol.act_privileged(view, info) if isinstance(pol, PrivilegedPolicy) else pol.act(view)
     assert env.action_space.contains(a)
 
 
