@@ -30,10 +30,12 @@ from __future__ import annotations
 
 import numpy as np
 
+# entry 3: the ground clock t / t_F (never delayed); entry 4: the light time of the telemetry's sail time,
+# (q/c) / (0.1 t_F): the env's layout, read from its one home
+from mdep_env.envs.layout import OBS_ELAPSED, OBS_LIGHT_TIME
+
 __all__ = ["OBS_ELAPSED", "OBS_LIGHT_TIME", "InFlightCommands", "delay_aware_of", "n_features"]
 
-OBS_ELAPSED = 3  # ground clock t / t_F (never delayed)
-OBS_LIGHT_TIME = 4  # light time of the telemetry's sail time, (q/c) / (0.1 t_F)
 LT_UNITS_PER_T_F = 10.0  # one t_F in units of entry 4 (0.1 t_F)
 WRAPPER_NAME = "DelayAwareObservation"
 

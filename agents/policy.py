@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.controllers.ground import OBS_BETA, Policy
+from agents.controllers.ground import Policy
 from agents.controllers.learned import (  # the loader's home; these names stay importable here
     SHIPPED_POLICIES_DIR,
     load_run,
@@ -23,6 +23,7 @@ from agents.controllers.learned import (  # the loader's home; these names stay 
 )
 from agents.controllers.thermostat import FeedbackHeuristic
 from agents.wrappers import residual_controls, structured_to_controls
+from mdep_env.envs.layout import OBS_BETA
 
 __all__ = ["DEFAULT_POLICY_DIR", "SHIPPED_POLICIES_DIR", "PPOPolicy", "model_hyperparameters", "run_hyperparameters"]
 

@@ -8,9 +8,10 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from agents.controllers.ground import OBS_BETA, cutoff_threshold
+from agents.controllers.ground import cutoff_threshold
 from agents.controllers.thermostat import FeedbackHeuristic
-from agents.delay_aware import OBS_LIGHT_TIME, InFlightCommands
+from agents.delay_aware import InFlightCommands
+from mdep_env.envs.layout import OBS_BETA, OBS_LIGHT_TIME
 
 __all__ = [
     "DelayAwareObservation",

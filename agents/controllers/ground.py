@@ -28,6 +28,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from mdep_env.envs.layout import (  # the env's observation layout (its one home)
+    OBS_BETA,
+    OBS_ELAPSED,
+    OBS_LIGHT_TIME,
+    OBS_POWER,
+    OBS_T,
+    OBS_T_PEAK_STEP,
+)
 from mdep_env.envs.tasks import TASKS
 
 __all__ = [
@@ -43,12 +51,6 @@ __all__ = [
     "setup_of",
 ]
 
-# observation layout of MDEPEnv (docs/env.md)
-OBS_BETA = 1
-OBS_ELAPSED = 3
-OBS_LIGHT_TIME = 4
-OBS_T = 5
-OBS_T_PEAK_STEP = 6
 
 
 def cutoff_threshold(beta: float) -> float:
@@ -261,18 +263,18 @@ def setup_of(env: gym.Env, env_id: str = "") -> GroundSetup:
 def decode(obs: np.ndarray, setup: GroundSetup, t_s: float, step: int, commands) -> GroundView:
     """The ground view of an observation (the env's normalisations, inverted with nominal values)."""
     o = np.asarray(obs, dtype=np.float64)
-    lt = float(o[4]) * 0.1 * setup.t_final_s
+    lt = float(o[OBS_LIGHT_TIME]) * 0.1 * setup.t_final_s
     lim = setup.T_limit_K
     return GroundView(
         obs=np.asarray(obs),
         t_s=float(t_s),
         step=int(step),
         commands=commands,
-        beta_seen=float(o[1]) * setup.beta_ref,
+        beta_seen=float(o[OBS_BETA]) * setup.beta_ref,
         light_time_seen_s=lt,
-        T_seen_K=float(o[5]) * lim if lim else math.nan,
-        T_peak_seen_K=float(o[6]) * lim if lim else math.nan,
-        power_seen_W=float(o[7]) * setup.p_max_W,
+        T_seen_K=float(o[OBS_T]) * lim if lim else math.nan,
+        T_peak_seen_K=float(o[OBS_T_PEAK_STEP]) * lim if lim else math.nan,
+        power_seen_W=float(o[OBS_POWER]) * setup.p_max_W,
         t_seen_s=float(t_s) - lt if setup.telemetry_delay else float(t_s),
     )
 

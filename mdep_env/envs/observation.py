@@ -17,9 +17,19 @@ import numpy as np
 
 from mdep_env.core.constants import C_M_S
 
-N_HEAD = 9
-"""Entries before the spectrum bins: distance, beta, gamma, elapsed fraction, light time, temperature,
-peak temperature of the step, power, live components."""
+# the layout (plain data, its one home); numba reads the indices as compile-time integers
+from mdep_env.envs.layout import (
+    N_HEAD,
+    OBS_ALIVE,
+    OBS_BETA,
+    OBS_DISTANCE,
+    OBS_ELAPSED,
+    OBS_GAMMA,
+    OBS_LIGHT_TIME,
+    OBS_POWER,
+    OBS_T,
+    OBS_T_PEAK_STEP,
+)
 
 INV_LN16 = 1.0 / math.log(16.0)
 
@@ -78,15 +88,15 @@ def assemble(row, n_spec_start, t_now_s, norm, last_action, lo, hi, out):
     tk = row[4]
     tp = row[5]
     inv_t = norm[_INV_T]
-    _put(out, 0, math.log(q / norm[_Q0]) * norm[_LQ], lo, hi)
-    _put(out, 1, row[2] / norm[_BETA_REF], lo, hi)
-    _put(out, 2, (row[3] - 1.0) / norm[_G_REF], lo, hi)
-    _put(out, 3, t_now_s / norm[_T_F], lo, hi)
-    _put(out, 4, q / C_M_S * norm[_LT_REF], lo, hi)
-    _put(out, 5, tk * inv_t if tk == tk else 0.0, lo, hi)
-    _put(out, 6, tp * inv_t if tp == tp else 0.0, lo, hi)
-    _put(out, 7, row[6] / norm[_P_MAX], lo, hi)
-    _put(out, 8, math.log1p(row[7]) * INV_LN16, lo, hi)
+    _put(out, OBS_DISTANCE, math.log(q / norm[_Q0]) * norm[_LQ], lo, hi)
+    _put(out, OBS_BETA, row[2] / norm[_BETA_REF], lo, hi)
+    _put(out, OBS_GAMMA, (row[3] - 1.0) / norm[_G_REF], lo, hi)
+    _put(out, OBS_ELAPSED, t_now_s / norm[_T_F], lo, hi)
+    _put(out, OBS_LIGHT_TIME, q / C_M_S * norm[_LT_REF], lo, hi)
+    _put(out, OBS_T, tk * inv_t if tk == tk else 0.0, lo, hi)
+    _put(out, OBS_T_PEAK_STEP, tp * inv_t if tp == tp else 0.0, lo, hi)
+    _put(out, OBS_POWER, row[6] / norm[_P_MAX], lo, hi)
+    _put(out, OBS_ALIVE, math.log1p(row[7]) * INV_LN16, lo, hi)
     for b in range(nb):
         _put(out, N_HEAD + b, row[n_spec_start + b] / norm[_P_MAX], lo, hi)
     for a in range(last_action.shape[0]):
