@@ -237,9 +237,9 @@ gym.make("{f['id']}")  # registered with {kw}
 ```
 
 Every keyword of [`MDEPEnv`](../api.md#mdep_env.envs.mdep.MDEPEnv) can be passed to override these. A keyword
-given to `gym.make` replaces the registered one, it is not merged into it: to change one scenario field of a
-task whose registration has `overrides`, pass the task's overrides with yours, e.g.
-`gym.make(ID, overrides={{**gym.spec(ID).kwargs.get("overrides", {{}}), "launch.t_final_s": 50.0}})`.
+given to `gym.make` replaces the registered one; `overrides` is merged instead: a task registers its own as
+`task_overrides`, and the env applies yours over them (yours wins on a key), so
+`gym.make(ID, overrides={{"launch.t_final_s": 50.0}})` keeps the rest of the task's scenario.
 
 ## Benchmark
 

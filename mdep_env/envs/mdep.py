@@ -30,7 +30,8 @@ from mdep_env.envs.config import (
     load_env_scenario,
 )
 from mdep_env.envs.ids import ENV_IDS
-from mdep_env.envs.observation import N_HEAD, assemble, bin_power, normalisers
+from mdep_env.envs.layout import HEAD, N_HEAD
+from mdep_env.envs.observation import assemble, bin_power, normalisers
 from mdep_env.physics.budget import max_reflectance
 from mdep_env.physics.cavity import Simulator, sail_mirror
 from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario, short_repr
@@ -56,21 +57,10 @@ _THERMAL_KEYS = {
     "sail.band_hi_ratio",
 }
 
-# observation layout (before the spectrum bins and the last action)
-_OBS_HEAD = (
-    "distance",
-    "beta",
-    "gamma",
-    "elapsed_fraction",
-    "light_time",
-    "temperature",
-    "peak_temperature_step",
-    "power",
-    "components_alive",
-)
-assert len(_OBS_HEAD) == N_HEAD  # the layout mdep_env.envs.observation assembles
+# bounds of the observation head (before the spectrum bins and the last action): mdep_env.envs.layout.HEAD
 _OBS_HEAD_LOW = (-5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 _OBS_HEAD_HIGH = (5.0, None, 1e6, 1.0, 1e4, 1e3, 1e3, 1.0, 10.0)  # None: 1 / beta_ref
+assert len(_OBS_HEAD_LOW) == len(_OBS_HEAD_HIGH) == N_HEAD  # one bound per entry of the layout
 
 
 # history row layout (one row per control-interval boundary)
@@ -96,8 +86,9 @@ _scale_reflectance = scaled_reflectance
 def _registered_id(made_with: Mapping[str, Any]) -> str | None:
     """The registered id whose keyword arguments all equal these (the one with the most, so MDEP-Delayed-v0
     wins over MDEP-v0, whose only keyword is its scenario), or None. Read from the arguments, not from
-    ``self.spec``: a sub-env of a vector env has no spec, and a task whose registered ``overrides`` a user
-    replaced is no longer that task."""
+    ``self.spec``: a sub-env of a vector env has no spec. A user's ``overrides`` merge over a task's
+    ``task_overrides``, so the task stays that task, "with overrides"; one whose ``task_overrides`` a user
+    replaced is no longer it."""
     matches = [(len(kw), env_id) for env_id, kw in ENV_IDS.items()
                if all(k in made_with and made_with[k] == v for k, v in kw.items())]
     return max(matches)[1] if matches else None
@@ -114,6 +105,22 @@ def _title(made_with: Mapping[str, Any]) -> str:
 
 
 # ---------------------------------------------------------------- the environment
+
+
+def merged_overrides(
+    task_overrides: Mapping[str, Any] | None, overrides: Mapping[str, Any] | None
+) -> Mapping[str, Any] | None:
+    """A registered id's own overrides with the user's on top (the user's value wins on a key).
+
+    Gymnasium's ``make`` replaces a registered keyword by the user's, so a task registers its overrides
+    as ``task_overrides`` and ``gym.make("MDEP-Delayed-v0", overrides={...})`` keeps the task's own.
+    """
+    if task_overrides is None:
+        return overrides
+    for name, value in (("task_overrides", task_overrides), ("overrides", overrides)):
+        if value is not None and not isinstance(value, Mapping):
+            raise ScenarioError(f"{name} must be a mapping of dotted keys, got {type(value).__name__}")
+    return {**task_overrides, **(overrides or {})}
 
 
 T_FINAL_KEY = "launch.t_final_s"
@@ -271,6 +278,10 @@ class MDEPEnv(gym.Env):
 
     * ``scenario``: a name under ``configs/scenarios``, a YAML path, a dict or a Scenario.
     * ``overrides``: dotted scenario keys, also ``env.*``, ``randomization.*`` and ``thermal.*``.
+    * ``task_overrides``: a registered task's own overrides (its registration sets them, e.g.
+      MDEP-Delayed-v0's far launch). ``overrides`` are merged over them key by key, the user's value
+      winning, so ``gymnasium.make("MDEP-Delayed-v0", overrides={"launch.t_final_s": 50.0})`` keeps
+      the task's settings (Gymnasium's ``make`` would replace a registered ``overrides`` whole).
     * ``randomization``: a mapping replacing the scenario's ``randomization`` section.
     * ``render_mode``: ``None`` or ``"rgb_array"``.
     * every key of :data:`ENV_DEFAULTS` (the ``env`` section) as a keyword:
@@ -297,14 +308,16 @@ class MDEPEnv(gym.Env):
         overrides: Mapping[str, Any] | None = None,
         randomization: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
+        task_overrides: Mapping[str, Any] | None = None,
         **options: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r} is not supported; allowed None, 'rgb_array'")
         self.render_mode = render_mode
         # the rendered frame's title: the registered id these arguments build (the same in every vector env)
-        self._title = _title({"scenario": scenario, "overrides": overrides, "randomization": randomization, **options})
-        s, opt, free = _scenario_and_controls(scenario, overrides, options)
+        self._title = _title({"scenario": scenario, "overrides": overrides, "randomization": randomization,
+                              "task_overrides": task_overrides, **options})
+        s, opt, free = _scenario_and_controls(scenario, merged_overrides(task_overrides, overrides), options)
         self.scenario: Scenario = s
         self.options: dict[str, Any] = opt
         self._rand = _randomization(
@@ -381,7 +394,7 @@ class MDEPEnv(gym.Env):
 
     def _init_observations(self) -> None:
         """The observation space (head, spectrum bins, last action) and its normalisers."""
-        n_obs = len(_OBS_HEAD) + self._nb + self._na
+        n_obs = N_HEAD + self._nb + self._na
         high_head = [1.0 / self._beta_ref if h is None else h for h in _OBS_HEAD_HIGH]
         low = np.array(list(_OBS_HEAD_LOW) + [0.0] * self._nb + [-1.0] * self._na, np.float32)
         high = np.array(high_head + [1.0] * self._nb + [1.0] * self._na, np.float32)
@@ -896,7 +909,7 @@ def _ledger_dict(led) -> dict[str, float]:
 def observation_names(spectrum_bins: int = 8, action_names: Sequence[str] = ACTION_NAMES) -> tuple[str, ...]:
     """Names of the observation entries for a number of spectrum bins and the free controls."""
     return (
-        _OBS_HEAD
+        HEAD
         + tuple(f"spectrum_{i}" for i in range(spectrum_bins))
         + tuple(f"last_{a}" for a in action_names)
     )

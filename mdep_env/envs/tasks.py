@@ -135,7 +135,8 @@ class Task:
         """Keyword arguments for ``MDEPEnv`` (JSON-serialisable, as ``EnvSpec.to_json`` expects)."""
         kw: dict[str, Any] = {"scenario": self.scenario}
         if self.overrides:
-            kw["overrides"] = dict(self.overrides)
+            # not ``overrides``: Gymnasium's make would let a user's ``overrides`` replace them (MDEPEnv merges)
+            kw["task_overrides"] = dict(self.overrides)
         if self.randomization is not None:
             kw["randomization"] = dict(self.randomization)
         kw.update(self.options)

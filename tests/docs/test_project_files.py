@@ -57,9 +57,12 @@ def test_frame_title_names_the_env_id_and_the_limits_are_labelled():
     assert frame.ndim == 3
     assert r.fig.get_suptitle().startswith("MDEP-Delayed-v0")
     assert "mdep_default" not in r.fig.get_suptitle()
-    # a task whose registered overrides were replaced is no longer that task, and says so
+    # the user's overrides merge over the task's own: still the task, with overrides
     other = gym.make("MDEP-Delayed-v0", overrides={"launch.t_final_s": 20.0}).unwrapped
-    assert other._title == "MDEP-v0 with overrides, randomization, telemetry_delay"
+    assert other._title == "MDEP-Delayed-v0 with overrides"
+    # a task whose own overrides were replaced is no longer that task, and says so
+    other = gym.make("MDEP-Delayed-v0", task_overrides={}).unwrapped
+    assert other._title == "MDEP-v0 with randomization, task_overrides, telemetry_delay"
     labels = r.ax_temp.get_legend_handles_labels()[1]
     assert "limit 1000 K" in labels and any(lab.startswith("failure") for lab in labels)
     ctl = r.ax_ctl.get_legend_handles_labels()[1]

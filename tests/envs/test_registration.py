@@ -56,6 +56,43 @@ def test_make_merges_kwargs_and_names_bad_fields():
         gym.make("MDEP-v0", scenario="no_such_scenario")
 
 
+@pytest.mark.parametrize("env_id", ["MDEP-Delayed-v0", "MDEP-Identify-v0"])
+def test_user_overrides_merge_over_the_tasks_own(env_id):
+    own = gym.spec(env_id).kwargs["task_overrides"]
+    assert own and "overrides" not in gym.spec(env_id).kwargs  # make would replace a registered `overrides`
+    env = gym.make(env_id, overrides={"laser.power_W": 4e10, "launch.t_final_s": 50.0})
+    s = env.unwrapped.scenario
+    assert s.laser.power_W == 4e10 and s.launch.t_final_s == 50.0  # the user's keys
+    assert s.launch.q0_m == own["launch.q0_m"] and s.launch.power_fraction == own["launch.power_fraction"]
+    assert env.unwrapped._title == f"{env_id} with overrides"
+    env.close()
+    # on a key both set, the user's value wins
+    env = gym.make(env_id, overrides={"launch.q0_m": 3.0e9})
+    assert env.unwrapped.scenario.launch.q0_m == 3.0e9
+    assert env.unwrapped.scenario.launch.power_fraction == own["launch.power_fraction"]
+    env.close()
+    # the task without user overrides is the task's scenario (the merge adds nothing)
+    plain = gym.make(env_id).unwrapped.scenario
+    assert plain == MDEPEnv("mdep_default", overrides=own).scenario
+
+
+def test_merged_overrides_refuse_a_non_mapping():
+    with pytest.raises(ScenarioError, match="overrides must be a mapping"):
+        gym.make("MDEP-Delayed-v0", overrides=[("launch.q0_m", 3e9)])
+    with pytest.raises(ScenarioError, match="task_overrides must be a mapping"):
+        MDEPEnv("mdep_default", task_overrides="launch.q0_m")
+
+
+def test_vector_envs_merge_the_same_way():
+    own = gym.spec("MDEP-Delayed-v0").kwargs["task_overrides"]
+    vec = gym.make_vec("MDEP-Delayed-v0", num_envs=2, overrides={"launch.t_final_s": 50.0})  # the batched env
+    try:
+        for env in vec.unwrapped.batch.envs:
+            assert env.scenario.launch.t_final_s == 50.0 and env.scenario.launch.q0_m == own["launch.q0_m"]
+    finally:
+        vec.close()
+
+
 def test_scenario_by_name_path_and_dict(tmp_path):
     a = MDEPEnv("mdep_payload")
     assert a.scenario.sail.payload_ratio == 1.0
