@@ -34,7 +34,7 @@ raises) is restarted once from its last checkpoint; one that fails again is list
 with its error, beside every trial that finished. The results, aggregated over training
 seeds with :mod:`agents.stats` (IQM and mean with 95 % bootstrap intervals, paired differences against the first
 configuration), are written to ``<out>/results.md`` and ``<out>/results.json``; Tune's own records are in
-``<out>/tune/<name>``. Without ``--address`` Ray starts embedded on loopback (:func:`mdep_env.sweep.start_ray`).
+``<out>/tune/<name>``. Without ``--address`` Ray starts embedded on loopback (:func:`mdep_env.parallel.start_ray`).
 """
 
 from __future__ import annotations
@@ -55,6 +55,7 @@ import yaml
 from agents.algorithms import ALGORITHMS
 from agents.literals import parse_kwargs
 from agents.train_config import AGENT_DEFAULTS, ZOO_KEYS, load_config
+from mdep_env.parallel import prepare_embedded, start_ray
 from mdep_env.safe_io import read_json, write_json_atomic, write_text_atomic
 from mdep_env.yaml_input import YAMLInputError, load_yaml_file
 
@@ -414,8 +415,6 @@ def run_sweep(
     is restarted once from its last checkpoint (``FailureConfig(max_failures=1)``); one that fails
     again is a row of ``failed`` in the table, with its error, and every finished trial is kept.
     """
-    from mdep_env.sweep import prepare_embedded, start_ray
-
     prepare_embedded(address)  # before Ray is imported
     from ray import tune
 
@@ -571,8 +570,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
     ap.add_argument("--num-cpus", type=bounded_int(1, 4096), default=None, help="CPUs of the embedded Ray (default: all)")
     a = ap.parse_args(argv)
-    from mdep_env.sweep import prepare_embedded
-
     prepare_embedded(a.address)  # before Ray is imported
     try:
         import ray  # noqa: F401

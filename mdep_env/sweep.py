@@ -30,7 +30,8 @@ model), the ledger's relative residual (residual / emitted), the launch's wall t
 ``Simulator.run``; a worker's first launch includes its JIT compilation or cache load), the Ray node
 that ran it, and an error message for a launch that raised (then the exit code is 1).
 
-Without ``--address`` Ray starts embedded on this machine and binds to loopback (see :func:`start_ray`);
+Without ``--address`` Ray starts embedded on this machine and binds to loopback (see
+:func:`mdep_env.parallel.start_ray`, the bootstrap this module shares with :mod:`agents.sweep`);
 with it, the command attaches to a running cluster and leaves its settings alone. The launches are
 deterministic: serially (``--serial``, no Ray), embedded or on a cluster, a row's numbers are equal.
 """
@@ -41,8 +42,6 @@ import copy
 import csv
 import itertools
 import math
-import os
-import platform
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -54,6 +53,13 @@ import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_int, run_command
 from mdep_env.envs.config import load_env_scenario
+from mdep_env.parallel import (  # the Ray bootstrap (shared with agents.sweep); these names stay importable here
+    RayUnavailableError,
+    node_id,
+    prepare_embedded,
+    ray_node_addresses,
+    start_ray,
+)
 from mdep_env.safe_io import UnsafeInputError, atomic_path, atomic_write, check_writable_folder, regular_file
 from mdep_env.scenario import SCENARIO_DIR, Scenario, ScenarioError
 from mdep_env.yaml_input import YAMLInputError, load_yaml_file
@@ -323,16 +329,8 @@ def run_launch(launch: Launch) -> LaunchResult:
         peak_temperature_K=float(r.peak_temperature_K),
         ledger_relative_residual=float(r.ledger.relative_residual),
         wall_time_s=wall,
-        node_id=_node_id(),
+        node_id=node_id(),
     )
-
-
-def _node_id() -> str:
-    """The Ray node running this launch, or the host name outside Ray (Ray is not imported for that)."""
-    ray = sys.modules.get("ray")
-    if ray is not None and ray.is_initialized():
-        return ray.get_runtime_context().get_node_id()
-    return platform.node()
 
 
 def _failed(launch: Launch, exc: BaseException) -> LaunchResult:
@@ -356,52 +354,6 @@ def run_serial(
         if on_result:
             on_result(out[-1])
     return out
-
-
-def prepare_embedded(address: str | None) -> None:
-    """Without ``address``: set ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` (unless the user set it). Call before importing Ray.
-
-    On Linux, Ray 2.61 otherwise registers the machine's external interface address even for an embedded
-    instance; an embedded sweep needs no network (machines that allow loopback traffic only cannot run it
-    otherwise). Ray reads the variable when it is imported, so this must run first. With ``address`` the
-    cluster's own settings are left alone.
-    """
-    if address is None:
-        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-
-
-def start_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
-    """Connect to Ray; return True when this call started it (the caller then shuts it down).
-
-    Without ``address`` Ray starts embedded with ``num_cpus`` CPUs (default: all) and no dashboard, on
-    loopback (:func:`prepare_embedded`; a warning names the address if Ray was imported too early to bind
-    there). With ``address`` (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``) it attaches to that cluster.
-    A process already connected keeps its connection.
-    """
-    prepare_embedded(address)
-    try:
-        import ray
-    except ImportError:
-        raise GridError("Ray is not installed: pip install 'mdep-env[ray]' (or use --serial)") from None
-    if ray.is_initialized():
-        return False
-    if address is None:
-        # "local": always a new instance, never an attach to another Ray running on the machine (which refuses num_cpus)
-        ray.init(address="local", num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
-        ip = ray.util.get_node_ip_address()
-        if ip != "127.0.0.1":
-            print(f"warning: the embedded Ray instance registered {ip}, not 127.0.0.1: Ray was imported before "
-                  "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 was set (set it in the environment)", file=sys.stderr)
-    else:
-        ray.init(address=address, log_to_driver=False)
-    return True
-
-
-def ray_node_addresses() -> list[str]:
-    """The addresses of the connected Ray cluster's live nodes."""
-    import ray
-
-    return sorted({n["NodeManagerAddress"] for n in ray.nodes() if n["Alive"]})
 
 
 RAY_RETRIES = 1
@@ -547,7 +499,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             try:
                 started = start_ray(a.address, a.num_cpus)
-            except GridError as exc:
+            except RayUnavailableError as exc:
                 print(f"mdep sweep: {exc}", file=sys.stderr)
                 return 2
             try:

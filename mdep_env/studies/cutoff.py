@@ -68,11 +68,12 @@ def main(argv: list[str] | None = None) -> int:
     if a.ray or a.address:
         from functools import partial
 
-        from mdep_env.sweep import GridError, run_ray, start_ray
+        from mdep_env.parallel import RayUnavailableError, start_ray
+        from mdep_env.sweep import run_ray
 
         try:
             started = start_ray(a.address)
-        except GridError as exc:
+        except RayUnavailableError as exc:
             print(f"mdep cutoff-study: {exc}", file=sys.stderr)
             return 2
         runner = partial(run_ray, progress=False)
