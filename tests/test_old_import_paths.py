@@ -43,6 +43,18 @@ AGENT_MOVES = {
         "agents.controllers.learned": ["SHIPPED_POLICIES_DIR", "model_hyperparameters", "run_hyperparameters"],
     },
     "agents.train_config": {"agents.algorithms": ["ConfigError", "algo_kwargs"]},
+    # the observation layout's one home is the env's (issue 27): the agents' names are the env's indices
+    "agents.controllers.ground": {"mdep_env.envs.layout": ["OBS_BETA", "OBS_ELAPSED", "OBS_LIGHT_TIME", "OBS_T",
+                                                           "OBS_T_PEAK_STEP"]},
+    "agents.delay_aware": {"mdep_env.envs.layout": ["OBS_ELAPSED", "OBS_LIGHT_TIME"]},
+    "mdep_env.envs.observation": {"mdep_env.envs.layout": ["N_HEAD"]},
+    # the Ray bootstrap both sweeps share (issue 27's target: mdep_env/parallel.py)
+    "mdep_env.sweep": {"mdep_env.parallel": ["prepare_embedded", "ray_node_addresses", "start_ray"]},
+    # the numbers behind the seed paper's figures, apart from their drawing
+    "mdep_env.figures": {"mdep_env.studies.paper_figures": [
+        "CONVENTIONS", "CUTOFFS", "LIMIT_K", "RTOL", "SPECTRA_Q0_OVER_LREL", "cutoff_data", "diffraction_data",
+        "merit_claims", "merit_data", "p_over_pinst_data", "photon_conservation", "q0_independence",
+        "reflectance_data", "robustness_data", "spectra_data"]},
 }
 
 
@@ -59,4 +71,10 @@ def test_agents_old_paths_are_the_same_objects() -> None:
             for name in names:
                 assert getattr(old_module, name) is getattr(new_module, name), (old, name)
     assert agents.baselines.load_cache is agents.cache.load_baselines
+    # one class per idea: the constant protocol and the cut-off tracker under their old names
+    import agents.controllers.constant
+    import agents.controllers.thermostat
+
+    assert agents.baselines.ConstantProtocol is agents.controllers.constant.Constant
+    assert agents.controllers.thermostat._CutoffTracker is agents.controllers.thermostat.CutoffTracker
     assert agents.baselines.CACHE_PATH == agents.cache.BASELINES_PATH
