@@ -4,7 +4,7 @@
 2. ``best_constant`` - :class:`agents.controllers.constant.Constant` with the pair
    :func:`search_best_constant` finds: the highest Delta v/c whose peak temperature stays below the
    limit over the whole nominal launch (the search is :func:`agents.controllers.constant.search`;
-   cached in ``configs/ppo/baselines.json``).
+   cached in ``agents/baselines_cache/baselines.json``).
 3. ``feedback`` - :class:`agents.controllers.thermostat.FeedbackHeuristic`: a thermostat on the laser
    power that accounts for the light-time latency, and a cut-off tracking 0.5 / sqrt(D(beta)) with a
    margin. It reads the physical values in ``info`` (T_peak_step_K, T_limit_K, beta, light_time_s,

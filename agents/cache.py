@@ -3,8 +3,9 @@
 Results the project computes on demand (oracle episodes, tuned controllers, the cached baselines)
 are written to ``platformdirs.user_cache_dir("mdep-env")/<kind>/<name>`` (``XDG_CACHE_HOME`` moves
 it), never next to the source: a checkout stays clean (``git status``) and a read-only install
-works. The copies shipped with the package (``agents/oracle_cache/``, ``configs/...``) are only
-read; an entry computed by the user is read from the cache on top of them.
+works. The copies shipped with the package, ``agents/<kind>_cache/`` (:func:`shipped_dir`), are only
+read, and only when they match the folder's ``SHA256SUMS``; an entry computed by the user is read
+from the cache on top of them. ``configs/`` holds only what a person writes.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mdep_env.config_dir import config_dir
+from agents.artifacts import ChecksumError, verify_checksums
 from mdep_env.safe_io import UnsafeInputError, read_json, write_json_atomic
 
 __all__ = [
@@ -22,10 +23,20 @@ __all__ = [
     "load_layered",
     "save_baselines",
     "save_cached",
+    "shipped_dir",
     "user_cache_dir",
 ]
 
-BASELINES_PATH = config_dir() / "ppo" / "baselines.json"
+SHIPPED_ROOT = Path(__file__).resolve().parent
+"""The package folder holding the shipped copies, one ``<kind>_cache`` folder per kind."""
+
+
+def shipped_dir(kind: str) -> Path:
+    """The shipped, read-only copies of a kind of generated result (``oracle``, ``tuning``, ``baselines``)."""
+    return SHIPPED_ROOT / f"{kind}_cache"
+
+
+BASELINES_PATH = shipped_dir("baselines") / "baselines.json"
 """The shipped cached baselines (MDEP-v0's best constant and open loop; read only)."""
 
 MAX_CACHE_BYTES = 50_000_000
@@ -55,9 +66,20 @@ def _read(path: Path) -> dict[str, Any]:
     return data
 
 
+def _read_shipped(path: Path) -> dict[str, Any]:
+    """A shipped copy, checked against its folder's ``SHA256SUMS`` first (an edited copy is refused)."""
+    if not path.exists():
+        return {}
+    try:
+        verify_checksums(path.parent, required=(path.name,))
+    except ChecksumError as exc:
+        raise UnsafeInputError(f"{exc} (a shipped cache: reinstall the package, or restore it with git)") from None
+    return _read(path)
+
+
 def load_layered(shipped: Path | None, kind: str, name: str) -> dict[str, Any]:
     """The shipped copy's entries (if any), with the user cache's entries of the same file on top."""
-    data = _read(shipped) if shipped is not None else {}
+    data = _read_shipped(shipped) if shipped is not None else {}
     return {**data, **_read(cache_path(kind, name))}
 
 

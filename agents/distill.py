@@ -84,7 +84,7 @@ class DistillSettings:
     Attributes
     ----------
     teacher : str
-        One of :data:`TEACHERS`; its tuned settings of ``configs/tasks/<task>.json``, then ``teacher_kwargs``.
+        One of :data:`TEACHERS`; its tuned settings of ``agents/tuning_cache/<task>.json``, then ``teacher_kwargs``.
     teacher_kwargs : dict
         Overrides of the teacher's settings (e.g. a lower MPC set point ``target`` as a safety margin).
     iterations : int

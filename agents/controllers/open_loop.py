@@ -4,7 +4,7 @@
 :func:`optimise_open_loop` fits one on the nominal launch; :class:`NominalOpenLoop` drives it by the
 ground clock alone. Only MDEP-v0 has one so far: :func:`open_loop` (10 power segments and a cut-off
 margin over the threshold on the nominal beta(t), optimised on the nominal launch, cached in
-``configs/ppo/baselines.json``). The new tasks have none yet: their nominal launch is not the
+``agents/baselines_cache/baselines.json``). The new tasks have none yet: their nominal launch is not the
 episode's (the absorptance is drawn over a decade), see docs/benchmark.md.
 """
 

@@ -22,19 +22,18 @@ from __future__ import annotations
 import json
 import math
 import time
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from agents.cache import load_layered, load_user, save_cached
+from agents.cache import load_layered, load_user, save_cached, shipped_dir
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
 from agents.controllers.thermostat import FeedbackHeuristic
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
 
-CACHE_DIR = Path(__file__).resolve().parent.parent / "oracle_cache"
+CACHE_DIR = shipped_dir("oracle")
 """The shipped oracle results (read-only package data); new ones go to the user cache (:mod:`agents.cache`)."""
 EDGES_S = (0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0, 130.0, 200.0, 300.0, 500.0)
 SAFETY = 0.999

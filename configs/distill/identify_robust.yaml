@@ -1,7 +1,7 @@
 # A student distilled from the robust MPC (agents.controllers.robust_mpc, issue 22) on MDEP-Identify-v0 by
 # DAgger: a ground-view teacher (no privilege at any time), which identifies the sail from telemetry with
 # its own grid of simulators and plans on the plausible set. Network, input (16 frames) and fit as
-# configs/distill/identify.yaml; the teacher's settings are its tuned ones (configs/tasks/MDEP-Identify-v0.json,
+# configs/distill/identify.yaml; the teacher's settings are its tuned ones (agents/tuning_cache/MDEP-Identify-v0.json,
 # "robust_mpc"). Training seed 0 (2026-12-22, 258 s wall, teacher 104 CPU-s): the student overheats 91 of
 # the 100 selection launches (docs/benchmark.md): these settings do not give a safe student of this teacher.
 # Training launches use seeds 100-999 only.

@@ -12,7 +12,7 @@ import pytest
 import yaml
 from pickle_payloads import Touch, poison_model
 
-from agents.artifacts import UnsafeFileError, load_model, load_replay_buffer, save_replay_buffer
+from agents.artifacts import UnsafeFileError, load_model, load_replay_buffer, save_replay_buffer, write_checksums
 from agents.train import main, train
 from agents.train_config import ConfigError, load_config
 
@@ -233,6 +233,7 @@ def test_benchmark_and_evaluate_run_each_algorithm(runs, tmp_path, monkeypatch, 
     (tmp_path / "cache").mkdir()
     cache = {"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}}
     (tmp_path / "cache" / "MDEP-v0.json").write_text(json.dumps(cache))
+    write_checksums(tmp_path / "cache")  # a shipped cache folder carries its checksums
     monkeypatch.setattr(benchmark, "baselines", lambda env_id: {})
     out = tmp_path / "out"
     assert benchmark.main(["--tasks", "MDEP-v0", "--episodes", "1", "--out", str(out), "--runs", str(rdir)]) == 0

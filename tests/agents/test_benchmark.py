@@ -10,6 +10,7 @@ import pytest
 import torch
 
 import mdep_env  # noqa: F401
+from agents.artifacts import write_checksums
 from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode
 from agents.controllers.mpc import MPC, fork
 
@@ -158,6 +159,7 @@ def test_benchmark_end_to_end_with_a_cached_oracle(tmp_path, monkeypatch):
     (tmp_path / "cache" / "MDEP-v0.json").write_text(
         json.dumps({"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}})
     )
+    write_checksums(tmp_path / "cache")  # a shipped cache folder carries its checksums
 
     def few(env_id):
         from agents.controllers.constant import Constant
@@ -192,6 +194,7 @@ def test_benchmark_keep_carries_rows_not_evaluated(tmp_path, monkeypatch, capsys
     (tmp_path / "cache" / "MDEP-v0.json").write_text(
         json.dumps({"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}})
     )
+    write_checksums(tmp_path / "cache")  # a shipped cache folder carries its checksums
 
     def two(env_id):
         from agents.controllers.constant import Constant

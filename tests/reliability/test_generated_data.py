@@ -73,3 +73,39 @@ def test_the_benchmark_on_new_seeds_writes_only_the_user_cache_and_its_out_folde
     assert (out / "results.json").exists()
     if before is not None:
         assert _git_status() == before
+
+
+SHIPPED_KINDS = ("oracle", "tuning", "baselines")
+
+
+def test_configs_hold_only_what_a_person_writes() -> None:
+    """Generated results are shipped in agents/<kind>_cache/, not configs/ (YAML a person writes)."""
+    assert sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "configs").rglob("*.json")) == []
+    for kind in SHIPPED_KINDS:
+        assert sorted(p.name for p in (ROOT / "agents" / f"{kind}_cache").glob("*.json")), kind
+
+
+def test_every_shipped_cache_matches_its_checksums() -> None:
+    from agents.artifacts import verify_checksums
+    from agents.cache import shipped_dir
+
+    for kind in SHIPPED_KINDS:
+        folder = shipped_dir(kind)
+        assert verify_checksums(folder) == sorted(p.name for p in folder.iterdir() if p.name != "SHA256SUMS")
+
+
+def test_an_edited_shipped_copy_is_refused_in_one_line(tmp_path) -> None:
+    from agents.artifacts import write_checksums
+    from agents.cache import load_layered
+    from mdep_env.safe_io import UnsafeInputError
+
+    (tmp_path / "MDEP-v0.json").write_text(json.dumps({"constant": {"power": 0.5}}))
+    write_checksums(tmp_path)
+    assert load_layered(tmp_path / "MDEP-v0.json", "tuning", "no-such-user-file.json") == {"constant": {"power": 0.5}}
+    (tmp_path / "MDEP-v0.json").write_text(json.dumps({"constant": {"power": 0.9}}))
+    with pytest.raises(UnsafeInputError, match="does not match SHA256SUMS") as err:
+        load_layered(tmp_path / "MDEP-v0.json", "tuning", "no-such-user-file.json")
+    assert "\n" not in str(err.value) and "shipped cache" in str(err.value)
+    (tmp_path / "SHA256SUMS").unlink()
+    with pytest.raises(UnsafeInputError, match="no SHA256SUMS"):
+        load_layered(tmp_path / "MDEP-v0.json", "tuning", "no-such-user-file.json")

@@ -3,7 +3,7 @@
 Objective of every search: the mean over the tuning episodes of the *safe* Delta v/c
 (Delta v/c of an episode whose peak stayed below the limit, 0 otherwise), so a setting that
 overheats any launch pays for it. Tuning seeds are ``0 .. n-1`` (held-out evaluation starts at
-10,000). The shipped results are ``configs/tasks/<task id>.json``; ``python -m agents.controllers.tuning``
+10,000). The shipped results are ``agents/tuning_cache/<task id>.json``; ``python -m agents.controllers.tuning``
 regenerates them into the user cache (:mod:`agents.cache`), which is read on top of the shipped copies.
 
 This package's ``__init__`` is the library the controllers tune with (seeds, objective, grid search,
@@ -21,13 +21,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.cache import load_layered, load_user, save_cached
+from agents.cache import load_layered, load_user, save_cached, shipped_dir
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
-from mdep_env.config_dir import config_dir
 
 __all__ = ["TUNED_DIR", "load_tuned", "safe_delta_v", "save_tuned", "tuning_seeds"]
 
-TUNED_DIR = config_dir() / "tasks"
+TUNED_DIR = shipped_dir("tuning")
 """The shipped tuned controllers (read only); a retuning writes to the user cache (:mod:`agents.cache`)."""
 
 

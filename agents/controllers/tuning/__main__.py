@@ -3,7 +3,7 @@
 The command line of :mod:`agents.controllers.tuning`, kept out of the library because it imports the
 controllers it tunes (:mod:`~agents.controllers.constant`, :mod:`~agents.controllers.thermostat`),
 which import the library: from here the imports run one way. Results go to the user cache
-(:func:`agents.controllers.tuning.save_tuned`); the shipped ``configs/tasks/<task id>.json`` stay as they are.
+(:func:`agents.controllers.tuning.save_tuned`); the shipped ``agents/tuning_cache/<task id>.json`` stay as they are.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ KINDS = ("best_constant", "thermostat", "predictive_thermostat")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: regenerate configs/tasks/*.json."""
+    """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: retune into the user cache (the shipped agents/tuning_cache/ stays)."""
     ap = ArgumentParser(prog=PROG, description=main.__doc__)
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     ap.add_argument("--only", nargs="+", default=list(KINDS), choices=list(KINDS))
