@@ -4,7 +4,8 @@
 
 writes ``DIR/results.json`` (``{task: {policy: {"privileged", "learned", "model_based",
 "delta_v_mean", "violations", "safe_score_mean", "episodes", ...}}}``), ``DIR/results.md`` (the
-tables) and figures (``DIR/safe_scores.png``, ``DIR/learning_curves_<task>.png``).
+tables) and figures (``DIR/rliable_*_<task>.png`` as rliable draws them, :mod:`agents.benchmark_figures`;
+``DIR/learning_curves_<task>.png``, ``DIR/oracle_convergence_<task>.png``).
 
 * Seeds ``seed_offset .. seed_offset + episodes - 1`` (tuning uses 0-7, the oracle cache and
   the learned policies' evaluation callbacks nothing below 10,000 is reused here). A task
@@ -397,32 +398,6 @@ def markdown(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _figure(results: dict[str, Any], out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 4), squeeze=False)
-    for ax, (env_id, res) in zip(axes[0], results.items(), strict=True):
-        items = [(k, v) for k, v in res.items() if k != "_meta" and v.get("aggregate") is not False]
-        names = [k for k, _ in items]
-        vals = [v["safe_score_mean"] for _, v in items]
-        cols = [
-            "0.6" if v["privileged"] else ("C1" if v["learned"] else ("C2" if v["model_based"] else "C0"))
-            for _, v in items
-        ]
-        ax.barh(names, vals, color=cols)
-        ax.axvline(1.0, color="k", lw=0.8)
-        ax.set_title(env_id, fontsize=9)
-        ax.set_xlabel("safe score (Delta v / oracle, 0 if past the limit)")
-    fig.tight_layout()
-    p = out / "safe_scores.png"
-    save_figure_atomic(fig, p, dpi=110)
-    plt.close(fig)
-    return p
-
-
 def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None:
     """Best safe Delta v/c found against the episodes the oracle spent, relative to its final value."""
     import matplotlib
@@ -511,10 +486,9 @@ def main(argv: list[str] | None = None) -> int:
         _oracle_convergence(t, seeds, out)
     write_text_atomic(out / "results.json", json.dumps(results, indent=1))
     write_text_atomic(out / "results.md", markdown(results))
-    _figure(results, out)
     draw_all(results, out)  # rliable's figures (agents.benchmark_figures)
     print(markdown(results))
-    print(f"wrote {out}/results.json, results.md, safe_scores.png ({time.time() - t0:.0f} s)")
+    print(f"wrote {out}/results.json, results.md and the figures ({time.time() - t0:.0f} s)")
     return 0
 
 

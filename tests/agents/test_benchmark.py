@@ -181,7 +181,7 @@ def test_benchmark_end_to_end_with_a_cached_oracle(tmp_path, monkeypatch):
         dep
     )
     assert dep["safe_score_mean"] == pytest.approx(dep["delta_v_mean"] / 0.0531)
-    assert (out / "results.md").exists() and (out / "safe_scores.png").exists()
+    assert (out / "results.md").exists()
 
 
 def test_benchmark_keep_carries_rows_not_evaluated(tmp_path, monkeypatch, capsys):

@@ -17,7 +17,10 @@ KINDS = ("best_constant", "thermostat", "predictive_thermostat")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: retune into the user cache (the shipped agents/tuning_cache/ stays)."""
+    """``python -m agents.controllers.tuning [--tasks ...] [--only ...]``: retune into the user cache.
+
+    The shipped ``agents/tuning_cache/`` stays as it is.
+    """
     ap = ArgumentParser(prog=PROG, description=main.__doc__)
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     ap.add_argument("--only", nargs="+", default=list(KINDS), choices=list(KINDS))
