@@ -137,6 +137,34 @@ def controller_digest() -> str:
     return h.hexdigest()
 
 
+def constant_search_digest() -> str:
+    """SHA-256 of the two constant searches (the nominal baseline's and MDEP-v0's tuning), search time aside.
+
+    Recorded from the code before the searches became one (``agents.controllers.constant.search``, issue 27).
+    The tuning writes its result to a user cache: a temporary one here, never the user's own.
+    """
+    import os
+    import tempfile
+
+    from agents.baselines import search_best_constant
+    from agents.controllers import constant
+
+    before = os.environ.get("XDG_CACHE_HOME")
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["XDG_CACHE_HOME"] = tmp
+        try:
+            out = {"search_best_constant": search_best_constant(), "tune": constant.tune("MDEP-v0")}
+        finally:
+            if before is None:
+                os.environ.pop("XDG_CACHE_HOME", None)
+            else:
+                os.environ["XDG_CACHE_HOME"] = before
+    plain = json.loads(json.dumps({k: {f: v for f, v in r.items() if f != "search_s"} for k, r in out.items()}))
+    h = hashlib.sha256()
+    _feed(h, plain)
+    return h.hexdigest()
+
+
 EPISODES: dict[str, str] = {
     "MDEP-Delayed-v0": "cc9ae5dc7669ec4d6c5b3c713ff7396038657a576351710f997f05418b25bf17",
     "MDEP-Identify-v0": "ed6d4c44a7793157b8734ef4440b38b0bcd75b96828b106db4dd2b8f277e3260",
@@ -153,6 +181,7 @@ REFERENCE: dict[int, str] = {
 VECTOR = "9cb828fa5e8962d4c54e4f1975c8f267d218bf0710b9ca3d0ab00e905a0c4b5b"
 CLOSED_FORM = "93cd5995f82d0a17888a019a7c177322011cd80a32326bb830432cc7b1650973"
 CONTROLLERS = "15cfa1284074858fbe4da3eec6cf02d5bd3e6dbfeabb3629342809e6f592d5ed"
+CONSTANT_SEARCH = "0681e9a98cc9a90682e289c1d7bd8146322e649d601cdf84b51f2b19574923d1"  # taken at 31f1395
 
 
 def test_every_registered_id_has_a_digest() -> None:
@@ -181,6 +210,10 @@ def test_controller_digest() -> None:
     assert controller_digest() == CONTROLLERS
 
 
+def test_constant_search_digest() -> None:
+    assert constant_search_digest() == CONSTANT_SEARCH
+
+
 def test_digest_sees_one_bit() -> None:
     a, b = hashlib.sha256(), hashlib.sha256()
     _feed(a, {"x": np.array([1.0])})
@@ -191,5 +224,6 @@ def test_digest_sees_one_bit() -> None:
 if __name__ == "__main__":
     out = {"episodes": {e: episode_digest(e) for e in sorted(ENV_IDS)},
            "reference": {s: reference_digest(s) for s in REFERENCE_SEEDS},
-           "vector": vector_digest(), "closed_form": closed_form_digest(), "controllers": controller_digest()}
+           "vector": vector_digest(), "closed_form": closed_form_digest(), "controllers": controller_digest(),
+           "constant_search": constant_search_digest()}
     json.dump(out, sys.stdout, indent=1)
