@@ -9,6 +9,7 @@
 * :mod:`~agents.controllers.robust_mpc` - the look-ahead on that posterior's plausible set (model-based)
 * :mod:`~agents.controllers.oracle`     - the per-episode oracle (privileged)
 * :mod:`~agents.controllers.learned`    - trained SB3 policies on the raw action space
+* :mod:`~agents.controllers.tuning`     - per-task tuning on tuning seeds (``python -m agents.controllers.tuning``)
 
 Importing this package is light (no SB3, no torch).
 """
