@@ -58,6 +58,20 @@ AGENT_MOVES = {
 }
 
 
+def test_the_thermal_package_names_every_name_of_both_halves() -> None:
+    # mdep_env.physics.thermal was one module: every public name of its two halves is importable from it
+    import mdep_env.physics.thermal as thermal
+    import mdep_env.physics.thermal.radiation as radiation
+    import mdep_env.physics.thermal.sail_models as sail_models
+
+    assert set(thermal.__all__) == set(radiation.__all__) | set(sail_models.__all__)
+    for half in (radiation, sail_models):
+        for name in half.__all__:
+            assert getattr(thermal, name) is getattr(half, name), name
+    assert {"seed_band_model", "multilayer_sail_optics", "SailThermalOptics", "SEED_ABSORPTANCE_IN_BAND",
+            "ThermalTable", "temperature_from_table", "EmissionModel", "absorbed_power_W"} <= set(thermal.__all__)
+
+
 def test_agents_old_paths_are_the_same_objects() -> None:
     import importlib
 

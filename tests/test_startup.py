@@ -43,7 +43,7 @@ def test_simulate_loads_neither_gymnasium_nor_scipy_optimize_and_reports_the_sol
 def test_bernoulli_coefficients_match_scipy():
     from scipy.special import bernoulli, factorial
 
-    from mdep_env.physics.thermal import _BERN
+    from mdep_env.physics.thermal.radiation import _BERN
 
     ref = bernoulli(40) / factorial(np.arange(41), exact=False)
     np.testing.assert_allclose(_BERN, ref, rtol=1e-11, atol=0.0)
