@@ -18,11 +18,11 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from mdep_env.core.constants import C_M_S
-from mdep_env.core.mirrors import Mirror, scaled_reflectance
 from mdep_env.physics import closed_form as cf
-from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror, simulate
+from mdep_env.physics.cavity import Simulator, simulate
 from mdep_env.physics.diffraction import beam_radius_m, capture_gaussian, f_kulkarni, f_optimal
 from mdep_env.scenario import Scenario, load_scenario
+from mdep_env.studies.robustness import robustness
 
 __all__ = [
     "CONVENTIONS",
@@ -557,11 +557,6 @@ def merit_claims(data: Mapping[str, object]) -> dict[str, dict[str, object]]:
 
 
 # =============================================================== robustness
-def _scaled_sail(s: Scenario, factor: float) -> Mirror:
-    """The scenario's sail with its reflectance times ``factor`` (R capped at 1 - A, as the env and the study do)."""
-    return scaled_reflectance(sail_mirror(s), factor, name=f"{s.sail.mirror}x{factor:g}")
-
-
 def robustness_data(
     factor: float = 0.95,
     designs: Sequence[str] = SAIL_DESIGNS,
@@ -572,35 +567,23 @@ def robustness_data(
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Delta v change on the seed protocol when every mirror's reflectance is multiplied by ``factor``.
 
-    Sail R(w) -> factor R(w) (the lost part is transmitted; A unchanged), M_DE
-    R_DE -> factor R_DE (fill factor b -> factor b). For each convention and
-    design (plus ``"ideal"``: perfect sail, ideal high-pass): ``dv``,
-    ``dv_scaled``, ``rel_change`` (all mirrors), ``rel_change_sail``,
-    ``rel_change_ground`` (one mirror at a time).
+    The numbers of :func:`mdep_env.studies.robustness.robustness` (the one home of the study: sail
+    R(w) -> factor R(w), the lost part transmitted, A unchanged; M_DE's R_DE -> factor R_DE) for each
+    convention and design (plus ``"ideal"``: perfect sail, ideal high-pass): ``dv``, ``dv_scaled``,
+    ``rel_change`` (all mirrors), ``rel_change_sail``, ``rel_change_ground`` (one mirror at a time).
     """
     out: dict[str, dict[str, dict[str, float]]] = {}
     for conv in conventions:
         out[conv] = {}
         for name in (*designs, "ideal"):
-            ov = {"solver.rtol": rtol, "model.convention": conv}
-            ov.update(
-                {"sail.mirror": "perfect", "ground_mirror.mirror": "highpass"}
-                if name == "ideal"
-                else {"sail.mirror": name, "ground_mirror.mirror": ground}
-            )
-            s = load_scenario("seed", ov)
-            g, b, design = ground_mirror(s)
-            sail = _scaled_sail(s, factor)
-            dv = Simulator(s, record=None).run().delta_v_over_c
-            both = Simulator(s, record=None, sail=sail, ground=(g, b * factor, design)).run().delta_v_over_c
-            only_s = Simulator(s, record=None, sail=sail).run().delta_v_over_c
-            only_g = Simulator(s, record=None, ground=(g, b * factor, design)).run().delta_v_over_c
+            sail, mirror = ("perfect", "highpass") if name == "ideal" else (name, ground)
+            r = robustness(sail, factor, conv, mirror, rtol)
             _tick(progress, 4)
             out[conv][name] = {
-                "dv": dv,
-                "dv_scaled": both,
-                "rel_change": both / dv - 1.0,
-                "rel_change_sail": only_s / dv - 1.0,
-                "rel_change_ground": only_g / dv - 1.0,
+                "dv": r["nominal"],
+                "dv_scaled": r["both"],
+                "rel_change": r["both"] / r["nominal"] - 1.0,
+                "rel_change_sail": r["sail"] / r["nominal"] - 1.0,
+                "rel_change_ground": r["ground"] / r["nominal"] - 1.0,
             }
     return out

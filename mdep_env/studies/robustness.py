@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from mdep_env.cli_errors import ArgumentParser, bounded_float, run_command
-from mdep_env.core.mirrors import TabulatedMirror, scaled_reflectance
+from mdep_env.core.mirrors import ConstantMirror, Mirror, TabulatedMirror, scaled_reflectance
 from mdep_env.physics.cavity import Simulator, ground_mirror, sail_mirror
 from mdep_env.scenario import load_scenario
 
@@ -21,15 +21,20 @@ SCALE_RANGE = (0.5, 1.5)
 nothing makes the solver's first step underflow)."""
 
 
-def scaled(m: TabulatedMirror, factor: float) -> TabulatedMirror:
+def scaled(m: Mirror, factor: float) -> Mirror:
     """The same mirror with its reflectance times ``factor`` (absorptance kept, R capped at 1 - A)."""
-    return scaled_reflectance(m, factor, name=f"{m.name}*{factor:g}")
+    name = f"{m.name}*{factor:g}" if isinstance(m, TabulatedMirror) else None
+    return scaled_reflectance(m, factor, name=name)
 
 
-def capped_fraction(m: TabulatedMirror, factor: float) -> float:
-    """Fraction of the mirror's frequency grid where ``factor`` x R would pass 1 - A (and is capped)."""
-    k = m.kernel()
-    return float(np.mean(k.table[0] * factor > 1.0 - k.table[1]))
+def capped_fraction(m: Mirror, factor: float) -> float:
+    """Fraction of the mirror's frequency grid (its in-band and out-of-band values for an analytic one)
+    where ``factor`` x R would pass 1 - A (and is capped)."""
+    if isinstance(m, TabulatedMirror):
+        k = m.kernel()
+        return float(np.mean(k.table[0] * factor > 1.0 - k.table[1]))
+    pairs = [(m.R, m.A)] if isinstance(m, ConstantMirror) else [(m.R_in, m.A_in), (m.R_out, m.A_out)]
+    return float(np.mean([r * factor > 1.0 - a for r, a in pairs]))
 
 
 def robustness(sail: str, factor: float = 0.95, convention: str = "einstein", ground: str = "M_DE",
