@@ -8,7 +8,8 @@ The config format (rl-zoo3's, plus an ``agents`` key) is described in :mod:`agen
 and docs/training.md; the algorithm is ``agents.algo`` (``ppo``, ``sac``, ``recurrent_ppo``) or
 the config's folder (``configs/sac/...``), see :mod:`agents.algorithms`. The run folder gets
 ``model.zip`` (the last model), ``vecnormalize.npz`` (its normalisation statistics),
-``best_model.zip`` and ``best_vecnormalize.npz`` (EvalCallback's best), ``config.yaml`` (the
+``best_model.zip`` and ``best_vecnormalize.npz`` (EvalCallback's best, on the selection launches
+from 1,000 + seed: never held-out ones), ``config.yaml`` (the
 config used), ``meta.json`` (status, timesteps, wall time, the segments of a resumed run),
 ``progress.csv`` (SB3's logger), ``monitor/vec.monitor.csv`` (training episodes),
 ``evaluations.npz``, ``checkpoints/`` (by env steps and by wall time), ``tb/`` (with
@@ -435,8 +436,21 @@ def _settings(
         check_policy_kwargs(spec, policy, kw.get("policy_kwargs") or {}, where)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
+    _check_seed_ranges(int(agent["seed"]), int(hp["n_envs"]))
     return _Settings(config, env_id, hp, agent, spec, kw, policy, nk, warm, mode, int(agent["seed"]),
                      int(hp["n_timesteps"]), int(hp["n_envs"]))
+
+
+def _check_seed_ranges(seed: int, n_envs: int) -> None:
+    """The run's launches stay in the project's training range: env ``i`` trains on ``seed + i`` (below
+    1,000) and the evaluation env on ``SELECTION_SEED_0 + seed`` (1,000 up); neither reaches the
+    held-out launches (10,000 up), nor do the training launches overlap the selection ones."""
+    if seed + n_envs > SELECTION_SEED_0:
+        raise ConfigError(
+            f"seed = {seed} with n_envs = {n_envs} trains on launches {seed}-{seed + n_envs - 1}; allowed "
+            f"seed <= {SELECTION_SEED_0 - n_envs} (training launches below {SELECTION_SEED_0}, the selection "
+            f"and held-out ones above)"
+        )
 
 
 def _resume_point(resume: str | Path | None, st: _Settings) -> _Resume | None:

@@ -94,6 +94,43 @@ def _hp(**kw) -> dict:
     return hp
 
 
+class _StopAfterTheEnvs(Exception):
+    pass
+
+
+def test_train_seeds_its_launches_below_the_held_out_ones(tmp_path, monkeypatch):
+    """The training envs draw launches ``seed + i`` (below 1,000), the evaluation env (EvalCallback: its
+    curves and best_model.zip) ``1,000 + seed``, a selection launch; a seed that would reach past the
+    training range is a one-line error before anything is built."""
+    import agents.train as train_module
+    from agents.train import ConfigError
+
+    seen: list[tuple[int, int]] = []
+    real = train_module.make_env
+
+    def recording(env_id, n_envs, seed, *args, **kw):
+        seen.append((n_envs, seed))
+        venv = real(env_id, n_envs, seed, *args, **kw)
+        if len(seen) == 2:  # the training env and the evaluation env: nothing else is needed
+            venv.close()
+            raise _StopAfterTheEnvs
+        return venv
+
+    monkeypatch.setattr(train_module, "make_env", recording)
+    cfg = {TASK: _hp(), "agents": {"algo": "ppo_lagrangian", "eval_freq": 64, "n_eval_episodes": 1}}
+    with pytest.raises(_StopAfterTheEnvs):
+        train(cfg, out=tmp_path / "s7", seed=7, progress_bar=False, verbose=0)
+    assert seen == [(2, 7), (1, 1007)]
+    seen.clear()
+    with pytest.raises(_StopAfterTheEnvs):  # the last seed allowed: training launches 998-999
+        train(cfg, out=tmp_path / "s998", seed=998, progress_bar=False, verbose=0)
+    assert seen == [(2, 998), (1, 1998)]
+    seen.clear()
+    with pytest.raises(ConfigError, match=r"seed = 999 with n_envs = 2 trains on launches 999-1000; allowed seed <= 998"):
+        train(cfg, out=tmp_path / "s999", seed=999, progress_bar=False, verbose=0)
+    assert seen == [] and not (tmp_path / "s999" / "meta.json").exists()
+
+
 class _ScaleTemperatureInfo(gym.Wrapper):
     """Scales the true peak temperature in ``info`` (the cost's input) and nothing else."""
 
