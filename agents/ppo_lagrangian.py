@@ -14,7 +14,10 @@ solves the saddle point ``min_{lambda >= 0} max_pi J_R(pi) - lambda (J_C(pi) - d
   (OmniSafe does the same), so ``lambda`` weighs them independently of ``VecNormalize``'s reward scale.
 
 Everything else (clipping, the reward critic, the optimiser, saving) is SB3's PPO, unchanged. A warm
-start (:mod:`agents.warm_start`) adds a decaying imitation pass after each update.
+start adds a decaying imitation pass after each update: :mod:`agents.warm_start` (which loads the
+student's run folder, a layer above) attaches ``imitation_reference`` (a frozen policy) and
+``warm_start`` (its settings: ``coef_at(env_steps)``, ``imitation_epochs``) to the model; this module
+reads those two attributes and imports nothing of the project.
 
 The cost of a step is computed from ``info`` by the training loop only: ``min(1, max(0, T_peak_step /
 T_limit - cost_margin) / (1 - cost_margin))`` (0 below ``cost_margin`` of the limit, rising to 1 at the
@@ -38,8 +41,6 @@ import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.utils import obs_as_tensor
-
-from agents.warm_start import imitation_coef
 
 __all__ = ["PPOLagrangian", "step_cost", "update_multiplier", "update_pid_multiplier"]
 
@@ -360,7 +361,7 @@ class PPOLagrangian(PPO):
         super().train()
         ref = getattr(self, "imitation_reference", None)
         if ref is not None:
-            coef = imitation_coef(self.warm_start, self.num_timesteps)
+            coef = self.warm_start.coef_at(self.num_timesteps)
             self.logger.record("warm_start/imitation_coef", coef)
             if coef > 0.0:
                 self.logger.record("warm_start/imitation_mse", self._imitate(ref, coef, self.warm_start.imitation_epochs))

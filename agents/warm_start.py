@@ -19,8 +19,8 @@ config: the same ``env_wrapper`` input and network) and the schedule:
   ``norm_reward=False``, so those returns are its targets);
 * after every PPO update, ``imitation_epochs`` passes over the rollout's observations minimise
   ``coef(t) |mu_theta(s) - mu_student(s)|^2`` (the student as the teacher's stand-in: the MPC cannot be
-  queried on PPO's states cheaply), with ``coef(t) = imitation_coef max(0, 1 - t / imitation_decay_steps)``,
-  ``t`` the env steps so far.
+  queried on PPO's states cheaply), with ``coef(t) = imitation_coef max(0, 1 - t / imitation_decay_steps)``
+  (:meth:`WarmStart.coef_at`), ``t`` the env steps so far.
 
 The student's model is loaded without unpickling (:func:`agents.artifacts.load_model`), and its input
 size and network must match the PPO config's (a one-line ConfigError otherwise).
@@ -40,7 +40,6 @@ __all__ = [
     "apply",
     "attach_reference",
     "discounted_returns",
-    "imitation_coef",
     "reattach",
     "warm_start_settings",
 ]
@@ -60,6 +59,13 @@ class WarmStart:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    def coef_at(self, timesteps: int) -> float:
+        """The imitation term's weight after ``timesteps`` env steps: ``imitation_coef`` decaying linearly to 0
+        at ``imitation_decay_steps``. A method, so that the algorithm (:class:`agents.ppo_lagrangian.PPOLagrangian`,
+        which applies the term) reads the schedule from the object attached to it without importing this
+        module, which loads run folders and sits above it."""
+        return self.imitation_coef * max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
 
 
 def warm_start_settings(section: Any, src: str = "config") -> WarmStart | None:
@@ -95,11 +101,6 @@ def warm_start_settings(section: Any, src: str = "config") -> WarmStart | None:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or not ok(v):
             raise ConfigError(f"{src}: warm_start.{key} = {v!r} is invalid; allowed {what}")
     return w
-
-
-def imitation_coef(w: WarmStart, timesteps: int) -> float:
-    """The imitation term's weight after ``timesteps`` env steps: linear decay to 0."""
-    return w.imitation_coef * max(0.0, 1.0 - timesteps / w.imitation_decay_steps)
 
 
 def discounted_returns(rewards: np.ndarray, episode: np.ndarray, gamma: float) -> np.ndarray:

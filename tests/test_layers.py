@@ -182,18 +182,14 @@ AGENT_LAYERS: tuple[tuple[str, ...], ...] = (
 )
 """The layers of ``agents``, lowest first: a module imports from its own layer or lower ones only."""
 
-# Two known loops, in files another helper edits this session (issue 27 lists them as still open):
+# One known loop, in files another helper edits this session (issue 27 lists it as still open):
 # - controllers/tuning.py's main() imports the controllers it tunes, which import tuning's seeds and cache.
 #   The fix: main() to agents/controllers/__main__.py (the command line beside the package).
-# - agents.algorithms loads the PPOLagrangian class by name ("agents.ppo_lagrangian"); that module imports
-#   warm_start.imitation_coef, and warm_start reaches the run-folder loader (agents.policy ->
-#   controllers.learned -> agents.algorithms) and train_config. The fix: the warm start's plain settings
-#   (WarmStart, warm_start_settings, imitation_coef) in a module that imports no loader, so the algorithm
-#   depends on the settings and warm_start (which loads the student) on the algorithm, not both ways.
+# (agents.ppo_lagrangian no longer imports agents.warm_start: the warm start attaches its settings to the
+# model, and the algorithm reads their schedule, WarmStart.coef_at, from the attached object.)
 ALLOWED_AGENT_EDGES = {
     ("agents.controllers.tuning", "agents.controllers.constant"),
     ("agents.controllers.tuning", "agents.controllers.thermostat"),
-    ("agents.ppo_lagrangian", "agents.warm_start"),
 }
 
 

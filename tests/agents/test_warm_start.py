@@ -13,7 +13,7 @@ import mdep_env  # noqa: F401
 from agents.distill import distill
 from agents.train import train
 from agents.train_config import ConfigError
-from agents.warm_start import WarmStart, discounted_returns, imitation_coef, warm_start_settings
+from agents.warm_start import WarmStart, discounted_returns, warm_start_settings
 
 TASK = "MDEP-Delayed-v0"
 SHORT = "dict(overrides={'launch.t_final_s': 50.0}, control_interval_s=5.0)"
@@ -64,7 +64,7 @@ def test_discounted_returns_restart_at_each_launch():
 
 def test_the_imitation_weight_decays_linearly_to_zero():
     w = WarmStart(student="x", imitation_coef=2.0, imitation_decay_steps=100)
-    assert [imitation_coef(w, t) for t in (0, 50, 100, 1000)] == [2.0, 1.0, 0.0, 0.0]
+    assert [w.coef_at(t) for t in (0, 50, 100, 1000)] == [2.0, 1.0, 0.0, 0.0]
 
 
 def test_bad_sections_are_one_line_errors():
