@@ -1,11 +1,21 @@
 """Summarise pilot training runs (issue 23) into one small JSON: learning curves and the multiplier, per run.
 
-    python benchmarks/summarize_pilots.py runs/pilots/lag_da_s0 runs/pilots/lag_raw_s0 ... --out docs/learning_pilots.json
+    python benchmarks/summarize_pilots.py runs/pilots/lag_da_s0 runs/pilots/lag_raw_s0 ... --out docs/learning_pilots.json \
+        [--figure docs/learning_pilots/curves.png]
 
 Per run: the config's algo and input wrapper, steps, wall time, steps/s, and every 8th update of
 ``progress.csv`` (env steps, training episode return of the last 100 launches, ``lagrangian/lambda``,
 ``lagrangian/ep_cost_mean``, the action std, and where logged the PID integral and the fraction of training
 launches overheated) plus the evaluation callback's means.
+
+``--figure``: the learning curves across training seeds, the runs grouped by name (``lag_pid_ov_s3`` ->
+``lag_pid_ov``): the training return (SB3's mean over the last 100 training launches) against env steps and
+against wall time (``time/time_elapsed``, the run's own clock: shared-machine time, not a speed
+measurement), and the fraction of the rollout's training launches that overheated, each the interquartile
+mean over the group's seeds with its 95 % stratified-bootstrap band (:func:`agents.stats.iqm_interval`); the
+overheated fraction first as a trailing mean over 20 updates (:data:`SMOOTH_UPDATES`).
+Every update of every run is used; the runs of a group are aligned on their common env steps (on wall
+time: interpolated on a common grid up to the shortest run's end).
 """
 
 from __future__ import annotations
@@ -13,7 +23,13 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import sys
 from pathlib import Path
+
+import numpy as np
+
+from agents.stats import iqm_interval
+from mdep_env.safe_io import save_figure_atomic, write_text_atomic
 
 KEYS = {
     "steps": "time/total_timesteps",
@@ -25,11 +41,20 @@ KEYS = {
     "overheated_fraction": "lagrangian/overheated_fraction",
     "imitation_coef": "warm_start/imitation_coef",
 }
+WALL_POINTS = 60  # the common wall-time grid of a group's curves
+SMOOTH_UPDATES = {"lagrangian/overheated_fraction": 20}
+"""Trailing means over this many updates before the IQM: a rollout ends ~10 launches, so one update's
+overheated fraction moves in steps of ~0.1 (SB3's return is already a mean over 100 launches)."""
+
+
+def _rows(run: Path) -> list[dict[str, str]]:
+    with open(run / "progress.csv", newline="") as f:
+        return [r for r in csv.DictReader(f) if r.get("lagrangian/lambda")]
 
 
 def summary(run: Path, every: int = 8) -> dict:
     meta = json.loads((run / "meta.json").read_text())
-    rows = [r for r in csv.DictReader(open(run / "progress.csv")) if r.get("lagrangian/lambda")]
+    rows = _rows(run)
     curve = [
         {k: (float(r[c]) if r.get(c) not in (None, "") else None) for k, c in KEYS.items()}
         for i, r in enumerate(rows)
@@ -50,15 +75,91 @@ def summary(run: Path, every: int = 8) -> dict:
     }
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def _series(run: Path, column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(env steps, wall s, values) of one progress.csv column over the updates that logged it."""
+    pts = [
+        (float(r["time/total_timesteps"]), float(r["time/time_elapsed"]), float(r[column]))
+        for r in _rows(run)
+        if r.get(column) not in (None, "") and r.get("time/time_elapsed") not in (None, "")
+    ]
+    arr = np.array(pts, dtype=float).reshape(-1, 3)
+    w = SMOOTH_UPDATES.get(column, 1)
+    values = np.array([arr[max(0, i - w + 1) : i + 1, 2].mean() for i in range(len(arr))])
+    return arr[:, 0], arr[:, 1], values
+
+
+def _band(values: np.ndarray) -> np.ndarray:
+    """(IQM, low, high) over the runs (rows of ``values``) at every column."""
+    return np.array([[iv.point, iv.low, iv.high] for iv in (iqm_interval(values[:, j]) for j in range(values.shape[1]))])
+
+
+def group_curves(runs: list[Path], column: str) -> dict[str, np.ndarray]:
+    """One column's IQM band across ``runs``: against the env steps all runs logged, and on a wall-time grid."""
+    series = [_series(r, column) for r in runs]
+    common = sorted(set.intersection(*(set(s[0].tolist()) for s in series)))
+    by_step = np.array([[dict(zip(s[0].tolist(), s[2].tolist(), strict=True))[t] for t in common] for s in series])
+    end = min(float(s[1][-1]) for s in series)
+    grid = np.linspace(0.0, end, WALL_POINTS)
+    by_wall = np.array([np.interp(grid, s[1], s[2], left=np.nan) for s in series])
+    keep = ~np.isnan(by_wall).any(axis=0)
+    return {
+        "steps": np.array(common),
+        "band_steps": _band(by_step.reshape(len(runs), len(common))),
+        "wall_s": grid[keep],
+        "band_wall": _band(by_wall[:, keep]),
+    }
+
+
+def _groups(runs: list[Path]) -> dict[str, list[Path]]:
+    out: dict[str, list[Path]] = {}
+    for r in runs:
+        out.setdefault(r.name.rsplit("_s", 1)[0], []).append(r)
+    return out
+
+
+def figure(runs: list[Path], path: Path) -> Path:
+    """The learning-curve figure of ``--figure`` (see the module docstring)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    panels = (("rollout/ep_rew_mean", "steps", "training return (last 100 launches)"),
+              ("rollout/ep_rew_mean", "wall", "training return (last 100 launches)"),
+              ("lagrangian/overheated_fraction", "steps", "training launches overheated (mean of 20 updates)"))
+    for i, (name, group) in enumerate(_groups(runs).items()):
+        for ax, (column, axis, label) in zip(axes, panels, strict=True):
+            c = group_curves(group, column)
+            x = c["steps"] if axis == "steps" else c["wall_s"] / 60.0
+            b = c["band_steps"] if axis == "steps" else c["band_wall"]
+            ax.plot(x, b[:, 0], color=f"C{i % 10}", label=f"{name} (IQM of {len(group)} seeds)")
+            ax.fill_between(x, b[:, 1], b[:, 2], color=f"C{i % 10}", alpha=0.25)
+            ax.set_xlabel("env steps" if axis == "steps" else "wall time (min, shared machine)")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("learning curves across training seeds, 95 % stratified-bootstrap bands", fontsize=10)
+    fig.tight_layout()
+    save_figure_atomic(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python benchmarks/summarize_pilots.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--out", required=True)
-    a = ap.parse_args()
-    out = [summary(Path(r)) for r in a.runs]
-    tmp = Path(a.out).with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=1))
-    tmp.replace(a.out)
+    ap.add_argument("--figure", default=None, help="also draw the learning curves across seeds (PNG)")
+    a = ap.parse_args(argv)
+    runs = [Path(r) for r in a.runs]
+    missing = [str(r) for r in runs if not (r / "progress.csv").is_file() or not (r / "meta.json").is_file()]
+    if missing:
+        print(f"summarize_pilots: error: no progress.csv or meta.json in {', '.join(missing)}", file=sys.stderr)
+        return 2
+    write_text_atomic(Path(a.out), json.dumps([summary(r) for r in runs], indent=1))
+    if a.figure:
+        figure(runs, Path(a.figure))
     return 0
 
 
