@@ -3,10 +3,18 @@
     python benchmarks/summarize_pilots.py runs/pilots/lag_da_s0 runs/pilots/lag_raw_s0 ... --out docs/learning_pilots.json \
         [--figure docs/learning_pilots/curves.png]
 
-Per run: the config's algo and input wrapper, steps, wall time, steps/s, and every 8th update of
+Per run: the config's algo and input wrapper, steps, wall time, steps/s, the training return at half the
+run's steps and at its end, the means over the last 50 updates of the overheated fraction and the multiplier,
+and every 8th update of
 ``progress.csv`` (env steps, training episode return of the last 100 launches, ``lagrangian/lambda``,
 ``lagrangian/ep_cost_mean``, the action std, and where logged the PID integral and the fraction of training
 launches overheated) plus the evaluation callback's means.
+
+``--heldout BENCH/results.json --group NAME``: a learned group of the benchmark's held-out results against a
+baseline (``--against``, default the thermostat) in raw safe Delta v/c (the safe score times the oracle's
+Delta v/c of the launch: 0 for an overheated launch), paired per launch (the mean over the group's seeds),
+and the mean safe score on the launches with a below- and an above-median oracle Delta v (hot and cool
+sails), printed as one JSON line; the runs are then optional.
 
 ``--figure``: the learning curves across training seeds, the runs grouped by name (``lag_pid_ov_s3`` ->
 ``lag_pid_ov``): the training return (SB3's mean over the last 100 training launches) against env steps and
@@ -55,6 +63,14 @@ def _rows(run: Path) -> list[dict[str, str]]:
 def summary(run: Path, every: int = 8) -> dict:
     meta = json.loads((run / "meta.json").read_text())
     rows = _rows(run)
+    logged = [r for r in rows if r.get("rollout/ep_rew_mean")]
+    half = [r for r in logged if float(r["time/total_timesteps"]) <= (meta.get("timesteps") or 0) / 2]
+    tail = logged[-50:]
+
+    def mean_of(column: str) -> float | None:
+        vals = [float(r[column]) for r in tail if r.get(column)]
+        return round(float(np.mean(vals)), 4) if vals else None
+
     curve = [
         {k: (float(r[c]) if r.get(c) not in (None, "") else None) for k, c in KEYS.items()}
         for i, r in enumerate(rows)
@@ -71,6 +87,10 @@ def summary(run: Path, every: int = 8) -> dict:
         "steps_per_s": round(meta.get("steps_per_s") or 0.0, 1),
         "eval_timesteps": meta.get("eval_timesteps"),
         "eval_return_mean": [round(x, 4) for x in meta.get("eval_return_mean") or []],
+        "ep_return_at_half": round(float(half[-1]["rollout/ep_rew_mean"]), 4) if half else None,
+        "ep_return_final": round(float(logged[-1]["rollout/ep_rew_mean"]), 4) if logged else None,
+        "last_50_updates": {"overheated_fraction": mean_of("lagrangian/overheated_fraction"),
+                            "lambda": mean_of("lagrangian/lambda")},
         "curve": curve,
     }
 
@@ -146,12 +166,48 @@ def figure(runs: list[Path], path: Path) -> Path:
     return path
 
 
+def heldout_split(results: Path, group: str, against: str = "thermostat", task: str = "MDEP-Delayed-v0") -> dict:
+    """The ``--heldout`` figures of a group (see the module docstring) from a benchmark results.json."""
+    from agents.stats import paired_difference
+
+    res = json.loads(results.read_text())[task]
+    oracle = np.array(res["_meta"]["oracle_delta_v"])
+    runs = [k for k in res if k.startswith(f"{group}/")]
+    if not runs or against not in res:
+        raise ValueError(f"{results}: no runs of {group!r} or no row {against!r} for {task}")
+    score = np.mean([res[k]["safe_scores"] for k in runs], axis=0)
+    ref = np.array(res[against]["safe_scores"])
+    diff, wins = paired_difference(score * oracle, ref * oracle)
+    hot = oracle < np.median(oracle)
+    return {
+        "group": group, "against": against, "seeds": len(runs), "launches": len(oracle),
+        "safe_delta_v": float(np.mean(score * oracle)), f"{against}_safe_delta_v": float(np.mean(ref * oracle)),
+        "paired_safe_delta_v": diff.as_dict(), "better_fraction": wins,
+        "safe_score_hot_half": float(score[hot].mean()), f"{against}_hot_half": float(ref[hot].mean()),
+        "safe_score_cool_half": float(score[~hot].mean()), f"{against}_cool_half": float(ref[~hot].mean()),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python benchmarks/summarize_pilots.py", description=__doc__.split("\n\n")[0])
-    ap.add_argument("runs", nargs="+")
-    ap.add_argument("--out", required=True)
+    ap.add_argument("runs", nargs="*")
+    ap.add_argument("--out", default=None, help="the runs' summary (JSON); needed with runs")
     ap.add_argument("--figure", default=None, help="also draw the learning curves across seeds (PNG)")
+    ap.add_argument("--heldout", default=None, help="a benchmark results.json (with --group)")
+    ap.add_argument("--group", default=None, help="a learned group of --heldout")
+    ap.add_argument("--against", default="thermostat", help="the baseline row of --heldout")
     a = ap.parse_args(argv)
+    if a.heldout:
+        try:
+            print(json.dumps(heldout_split(Path(a.heldout), a.group or "", a.against)))
+        except (OSError, KeyError, ValueError) as exc:
+            print(f"summarize_pilots: error: {exc}", file=sys.stderr)
+            return 2
+    if not a.runs:
+        return 0
+    if not a.out:
+        print("summarize_pilots: error: --out is needed with run folders", file=sys.stderr)
+        return 2
     runs = [Path(r) for r in a.runs]
     missing = [str(r) for r in runs if not (r / "progress.csv").is_file() or not (r / "meta.json").is_file()]
     if missing:
