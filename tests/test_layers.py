@@ -182,15 +182,10 @@ AGENT_LAYERS: tuple[tuple[str, ...], ...] = (
 )
 """The layers of ``agents``, lowest first: a module imports from its own layer or lower ones only."""
 
-# A known loop, in files another helper edits this session (issue 27 lists it as still open):
-# - agents.algorithms loads the PPOLagrangian class by name ("agents.ppo_lagrangian"); that module imports
-#   warm_start.imitation_coef, and warm_start reaches the run-folder loader (agents.policy ->
-#   controllers.learned -> agents.algorithms) and train_config. The fix: the warm start's plain settings
-#   (WarmStart, warm_start_settings, imitation_coef) in a module that imports no loader, so the algorithm
-#   depends on the settings and warm_start (which loads the student) on the algorithm, not both ways.
-ALLOWED_AGENT_EDGES = {
-    ("agents.ppo_lagrangian", "agents.warm_start"),
-}
+# No known loop is left (issue 27): tuning's command line is agents/controllers/tuning/__main__.py, and
+# agents.ppo_lagrangian reads the warm start's schedule (WarmStart.coef_at) from the object the warm start
+# attaches to the model instead of importing agents.warm_start. A loop that must stay is listed here with its fix.
+ALLOWED_AGENT_EDGES: set[tuple[str, str]] = set()
 
 
 def _agent_layer(module: str) -> int:
