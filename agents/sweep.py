@@ -1,4 +1,4 @@
-"""Training sweeps on Ray Tune: a search space of ``agents.train`` runs, each evaluated on held-out seeds.
+"""Training sweeps on Ray Tune: a search space of ``agents.train`` runs, each scored on selection seeds.
 
     python -m agents.sweep --config configs/sweeps/NAME.yaml [--address auto | ray://HOST:10001]
                            [--out DIR] [--resume] [--num-cpus N]
@@ -18,15 +18,15 @@ A sweep file (YAML)::
     max_concurrent_trials: null
     cpus_per_trial: 1
     evaluation:
-      env: null                      # env id of the held-out evaluation (default: agents.eval_env or the training env)
-      episodes: 10                   # held-out episodes: seeds seed_offset .. seed_offset + episodes - 1
-      seed_offset: 100000            # away from the training (seed + i) and EvalCallback (seed + 10000) seeds
+      env: null                      # env id of the trials' evaluation (default: agents.eval_env or the training env)
+      episodes: 10                   # episodes: seeds seed_offset .. seed_offset + episodes - 1
+      seed_offset: 1000              # selection seeds (1,000-1,099): a sweep chooses, so never held-out ones
       every: 100000                  # env steps between intermediate evaluations (each one a Tune checkpoint)
     metric: delta_v_mean             # what Tune ranks trials by
     mode: max
 
 Each trial is one ``agents.train`` run (its run folder in ``<out>/runs/<trial name>``, as agents.train writes
-it); every ``evaluation.every`` env steps the current policy runs the held-out episodes and the trial reports
+it); every ``evaluation.every`` env steps the current policy runs the selection episodes and the trial reports
 the result to Tune with a checkpoint (model + VecNormalize statistics), and at the end the final model does.
 A stopped sweep (Ctrl-C, a lost node) continues with ``--resume``: finished trials are kept, unfinished ones
 continue from their last checkpoint (:meth:`ray.tune.Tuner.restore`). A trial whose worker dies (or that
@@ -54,6 +54,7 @@ import yaml
 
 from agents.algorithms import ALGORITHMS
 from agents.literals import parse_kwargs
+from agents.seeds import SELECTION_SEED_0, SELECTION_SEEDS
 from agents.train_config import AGENT_DEFAULTS, ZOO_KEYS, load_config
 from mdep_env.parallel import prepare_embedded, start_ray
 from mdep_env.safe_io import read_json, write_json_atomic, write_text_atomic
@@ -74,7 +75,7 @@ SWEEP_KEYS = {
     "metric",
     "mode",
 }
-EVAL_DEFAULTS: dict[str, Any] = {"env": None, "episodes": 10, "seed_offset": 100_000, "every": 100_000}
+EVAL_DEFAULTS: dict[str, Any] = {"env": None, "episodes": 10, "seed_offset": SELECTION_SEED_0, "every": 100_000}
 SEED_KEY = "agents.seed"
 # Tune's search-space constructors a sweep file may name: {constructor: arguments}
 SPACE_FUNCTIONS = ("grid_search", "choice", "uniform", "loguniform", "randint", "lograndint", "randn")
@@ -184,8 +185,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
     ev = {**EVAL_DEFAULTS, **(data.get("evaluation") or {})}
     if set(ev) - set(EVAL_DEFAULTS):
         raise SweepError(f"unknown evaluation key(s) {sorted(set(ev) - set(EVAL_DEFAULTS))}; known {sorted(EVAL_DEFAULTS)}")
-    _int("evaluation.episodes", ev["episodes"], 1, 100_000)
-    _int("evaluation.seed_offset", ev["seed_offset"], 0, 2**31 - 1)
+    # a sweep chooses between trials, so it scores them on selection seeds, never on held-out ones
+    _int("evaluation.episodes", ev["episodes"], 1, len(SELECTION_SEEDS))
+    _int("evaluation.seed_offset", ev["seed_offset"], SELECTION_SEEDS.start, SELECTION_SEEDS.stop - ev["episodes"])
     _int("evaluation.every", ev["every"], 1, 10**12)
     n_ts = data.get("n_timesteps")
     if n_ts is not None:
@@ -266,13 +268,13 @@ def train_run(config: Path, run_dir: Path, callback, resume: Path | None = None)
 
 
 def _eval_env(spec: SweepSpec, data: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
-    """The held-out evaluation's env id and gym.make keyword arguments (the training env's env_kwargs)."""
+    """The trials' evaluation env id and gym.make keyword arguments (the training env's env_kwargs)."""
     env_id = spec.evaluation["env"] or (data.get("agents") or {}).get("eval_env") or spec.env_id
     return env_id, parse_kwargs(data[spec.env_id].get("env_kwargs"), "env_kwargs")
 
 
 def evaluate_folder(folder: Path, spec: SweepSpec, data: Mapping[str, Any]) -> dict[str, Any]:
-    """Run the held-out episodes of the policy in ``folder`` (model.zip, vecnormalize.npz, config.yaml)."""
+    """Run the selection episodes of the policy in ``folder`` (model.zip, vecnormalize.npz, config.yaml)."""
     from agents.evaluate import evaluate
     from agents.policy import PPOPolicy
 
@@ -488,7 +490,7 @@ def _one_line(error: BaseException) -> str:
 def aggregate(trials: list[dict[str, Any]], n_expected: int | None = None) -> dict[str, Any]:
     """Group finished trials by their parameters except the training seed; IQM and mean over seeds.
 
-    Each trial's score is its final held-out ``delta_v_mean``. Groups after the first get the paired
+    Each trial's score is its final ``delta_v_mean`` on the selection episodes. Groups after the first get the paired
     difference to the first group over the seeds both have.
     """
     from agents.stats import iqm_interval, mean_interval, paired_difference
@@ -528,7 +530,7 @@ def markdown(table: dict[str, Any]) -> str:
     """The aggregated table as markdown."""
     lines = [
         f"{table['finished']} of {table['expected']} trials finished. Score: each run's mean Delta v/c over the "
-        "held-out episodes; IQM and mean over training seeds with 95 % bootstrap intervals.",
+        "selection episodes; IQM and mean over training seeds with 95 % bootstrap intervals.",
         "",
         "| parameters | seeds | Delta v/c IQM [95 % CI] | mean [95 % CI] | violations / episodes "
         "| vs first: mean diff [CI], P(better) |",
@@ -545,7 +547,7 @@ def markdown(table: dict[str, Any]) -> str:
             f"| {params} | {len(g['seeds'])} | {iq['point']:.5f} [{iq['low']:.5f}, {iq['high']:.5f}] "
             f"| {mn['point']:.5f} [{mn['low']:.5f}, {mn['high']:.5f}] | {g['violations']} / {g['episodes']} | {vs_txt} |"
         )
-    lines += ["", "| trial run folder | seed | Delta v/c (held-out mean) | node |", "|---|---|---|---|"]
+    lines += ["", "| trial run folder | seed | Delta v/c (selection mean) | node |", "|---|---|---|---|"]
     for t in table["trials"]:
         m = t["metrics"]
         seed = t["params"].get(SEED_KEY)

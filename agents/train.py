@@ -70,6 +70,7 @@ from agents.run_folder import (
     ship,
     write_json_atomic,
 )
+from agents.seeds import SELECTION_SEED_0
 from agents.train_config import (
     AGENT_DEFAULTS,
     ConfigError,
@@ -108,7 +109,6 @@ USER_ERRORS = (
 EXIT_CODES = {"SIGINT": 130, "SIGTERM": 143}  # the shell's 128 + signal number
 PROGRESS_MODES = ("auto", "bar", "lines", "none")
 REPLAY_FILE = "replay_buffer.npz"
-SELECTION_SEED_0 = 1_000  # first selection seed (held-out evaluation seeds start at 10,000)
 
 
 def load_warm_start(path: str | Path | dict[str, Any], algo: str):

@@ -167,7 +167,7 @@ AGENT_LAYERS: tuple[tuple[str, ...], ...] = (
     # 0: plain parts: caches, literals, statistics, the algorithm table and the one algorithm of the
     # project (PPO-Lagrangian, which the table loads by name), artifacts (checksums, model zips), the
     # delay-aware buffer, the SB3 vector envs
-    ("agents.cache", "agents.literals", "agents.stats", "agents.algorithms", "agents.ppo_lagrangian",
+    ("agents.cache", "agents.seeds", "agents.literals", "agents.stats", "agents.algorithms", "agents.ppo_lagrangian",
      "agents.artifacts", "agents.delay_aware", "agents.vec_env"),
     # 1: controllers and policies: the ground view and the one runner (controllers.ground), every
     # controller, the learned-policy loader, the env-side policy interface and the wrappers

@@ -144,7 +144,7 @@ def test_sweep_file_errors_name_the_field(tmp_path, capsys):
         ({"param_space": {"learning_rat": {"grid_search": [1e-4]}}}, "param_space.learning_rat: not a PPO"),
         ({"param_space": {"agents.sed": 0}}, "param_space.agents.sed: unknown agents setting"),
         ({"param_space": {"seed": {"grid": [0, 1]}}}, "param_space.seed = {'grid': [0, 1]}: a search-space entry"),
-        ({"evaluation": {"episodes": 0}}, "evaluation.episodes = 0 must be an integer in [1, 100000]"),
+        ({"evaluation": {"episodes": 0}}, "evaluation.episodes = 0 must be an integer in [1, 100]"),
         ({"cpus_per_trial": 0}, "cpus_per_trial = 0 is out of range"),
         ({"trian_config": "x"}, "unknown sweep key(s) ['trian_config']"),
     ]

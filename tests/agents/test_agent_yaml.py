@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from agents.policy import run_hyperparameters
@@ -11,6 +13,7 @@ from agents.train_config import ConfigError, load_config
 BOMB = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
     f"{k}: &{k} [{', '.join(['*' + p] * 10)}]\n" for p, k in zip("abcdefgh", "bcdefghi", strict=True)
 )
+ROOT = Path(__file__).resolve().parents[2]
 DUPLICATE = "MDEP-v0:\n  n_envs: 1\n  n_envs: 2\n"
 
 
@@ -46,3 +49,22 @@ def test_a_wrapper_named_by_its_old_path_still_loads():
     assert _wrapper_class("agents.controllers.learned.SafetyMarginReward") is SafetyMarginReward
     assert _wrapper_class("agents.common.StructuredActionWrapper") is StructuredActionWrapper
     assert {_wrapper_class(new) for new in MOVED_WRAPPERS.values()} == {SafetyMarginReward, StructuredActionWrapper}
+
+
+def _sweep(tmp_path, evaluation: str):
+    cfg = tmp_path / "tiny_ppo.yaml"
+    cfg.write_text((ROOT / "configs" / "sweeps" / "tiny_ppo.yaml").read_text())
+    f = tmp_path / "s.yaml"
+    f.write_text(f"name: t\ntrain_config: tiny_ppo.yaml\nparam_space:\n  seed: {{grid_search: [0]}}\n{evaluation}")
+    return load_sweep(f)
+
+
+def test_a_sweep_scores_its_trials_on_selection_seeds(tmp_path):
+    """A sweep chooses between trials: its episodes are selection seeds (1,000-1,099), never held-out ones."""
+    spec = _sweep(tmp_path, "")
+    ev = spec.evaluation
+    assert ev["seed_offset"] == 1000 and ev["seed_offset"] + ev["episodes"] <= 1100
+    for bad in ("seed_offset: 10000", "seed_offset: 100000", "seed_offset: 999", "seed_offset: 1095\n  episodes: 10"):
+        with pytest.raises(SweepError, match="seed_offset") as e:
+            _sweep(tmp_path, f"evaluation:\n  {bad}\n")
+        assert "\n" not in str(e.value)
