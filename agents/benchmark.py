@@ -38,6 +38,7 @@ import numpy as np
 
 from agents.benchmark_figures import draw_all
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
+from agents.seeds import HELD_OUT_SEED_0
 from agents.stats import iqm_interval, mean_interval, paired_difference
 from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, save_figure_atomic, write_text_atomic
 
@@ -439,7 +440,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(prog="python -m agents.benchmark", description="run the benchmark on held-out seeds")
     ap.add_argument("--tasks", nargs="+", default=["all"], help=f"'all' or ids of {', '.join(TASKS)}")
     ap.add_argument("--episodes", type=int, default=100)
-    ap.add_argument("--seed-offset", type=int, default=10_000)
+    ap.add_argument("--seed-offset", type=int, default=HELD_OUT_SEED_0)
     ap.add_argument("--out", required=True)
     ap.add_argument("--runs", default="runs", help="folder of training runs (one subfolder per run)")
     ap.add_argument("--policies", nargs="+", default=None, help="only these baselines (default: all)")
@@ -459,8 +460,8 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"--tasks: unknown task {t!r}; allowed 'all' or {', '.join(TASKS)}")
     if not 1 <= a.episodes <= 100_000:
         ap.error(f"--episodes = {a.episodes} is out of range; allowed [1, 100000]")
-    if a.seed_offset < 10_000:
-        ap.error(f"--seed-offset = {a.seed_offset} is out of range; allowed >= 10000 (held-out seeds)")
+    if a.seed_offset < HELD_OUT_SEED_0:
+        ap.error(f"--seed-offset = {a.seed_offset} is out of range; allowed >= {HELD_OUT_SEED_0} (held-out seeds)")
     out = check_writable_folder(Path(a.out))
     if a.keep and not a.update:
         ap.error("--keep needs --update (it keeps rows of DIR/results.json)")
