@@ -48,7 +48,8 @@ from itertools import product
 
 import numpy as np
 
-from agents.controllers.ground import C_M_S, GroundSetup, GroundView
+from agents.controllers.ground import GroundSetup, GroundView
+from mdep_env.core.constants import C_M_S
 from mdep_env.envs.mdep import _scale_reflectance as scale_reflectance  # the env's own draw of the sail factor
 from mdep_env.envs.tasks import Unknown
 from mdep_env.physics.cavity import Simulator

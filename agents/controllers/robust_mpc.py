@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 
 from agents.controllers.estimator import GridPosterior, Hypothesis
-from agents.controllers.ground import C_M_S, GroundPolicy, GroundView
+from agents.controllers.ground import GroundPolicy, GroundView
 from agents.controllers.mpc import _SHARED
 from agents.controllers.thermostat import _CutoffTracker
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned
+from mdep_env.core.constants import C_M_S
 from mdep_env.physics import kernel as K
 
 __all__ = ["RobustMPC", "tune", "tuned"]
