@@ -143,12 +143,24 @@ class GridPosterior:
         drop: float = 8.0,
         sigma_log_a: float = 0.002,
         max_cells: int = 128,
+        refine: int = 0,
+        split: int = 3,
+        refine_alive: int = 4,
+        refine_after: int = 6,
+        sharpen: float = 1.0,
     ) -> None:
         self.setup = setup
         self.prior: dict[str, Unknown] = {u.name: u for u in setup.prior}
         self.sigma_beta, self.sigma_power = float(sigma_beta), float(sigma_power)
         self.n_eff, self.drop, self.sigma_log_a = float(n_eff), float(drop), float(sigma_log_a)
         self.max_cells = int(max_cells)
+        self.refine, self.split = int(refine), int(split)
+        self.refine_alive, self.refine_after = int(refine_alive), int(refine_after)
+        self.sharpen = float(sharpen)
+        self.n_refined = 0
+        self._lit_at_refine = 0
+        self._samples: list[tuple[float, float, float, float]] = []  # (q m, beta, P W, P_abs W) per lit sample
+        self._commands: list = []
         n = {**DEFAULT_CELLS, **(cells or {})}
         self._edges: dict[str, np.ndarray] = {}
         if "payload_ratio" in self.prior:
@@ -175,6 +187,7 @@ class GridPosterior:
         if "q0_factor" in self.prior:
             over["launch.q0_m"] = self.q0_m
         th = thermal_for_scenario(base)
+        self._base, self._over, self._th = base, over, th
         self._table = th.table
         self.a_ref = float(th.mirror.A_in) if th.mirror is not None else math.nan
         self._p_grid = np.geomspace(1e-12, 1e6, 4000)  # W absorbed: the thermal table inverted on it
@@ -187,24 +200,29 @@ class GridPosterior:
             raise ValueError(f"GridPosterior: {n_cells} cells; allowed at most max_cells = {self.max_cells}")
         self.cells = []
         for combo in product(*spans):
-            edges = dict(zip(names, combo, strict=True))
-            centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in edges.items()}
-            log_prior = 0.0
-            if "payload_ratio" in edges:
-                u, (lo, hi) = self.prior["payload_ratio"], edges["payload_ratio"]
-                log_prior += math.log((hi - lo) / (u.high - u.low))
-            if "loop_gain" in edges:
-                inside = self._in_gain_cell(edges["loop_gain"])
-                if not inside.any():
-                    continue  # a corner of the product's range the prior does not reach
-                log_prior += math.log(inside.mean())
-                centre["sail_reflectance_factor"] = float(self._refl["sail_eff"][inside].mean())
-            self.cells.append(Hypothesis(centre, edges, log_prior, self._simulator(base, over, th, centre)))
+            h = self._cell(dict(zip(names, combo, strict=True)))
+            if h is not None:
+                self.cells.append(h)
         if not self.cells:  # nothing drawn but A (or nothing at all): one hypothesis, the nominal launch
             self.cells.append(Hypothesis({}, {}, 0.0, self._simulator(base, over, th, {})))
         for h in self.cells:
             h.log_post = h.log_prior
         self._applied = 0
+
+    def _cell(self, edges: dict[str, tuple[float, float]]) -> Hypothesis | None:
+        """A hypothesis of the prior's mass in ``edges`` (None where the prior has none), its simulator at t = 0."""
+        centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in edges.items()}
+        log_prior = 0.0
+        if "payload_ratio" in edges:
+            u, (lo, hi) = self.prior["payload_ratio"], edges["payload_ratio"]
+            log_prior += math.log((hi - lo) / (u.high - u.low))
+        if "loop_gain" in edges:
+            inside = self._in_gain_cell(edges["loop_gain"])
+            if not inside.any():
+                return None  # a corner of the product's range the prior does not reach
+            log_prior += math.log(inside.mean())
+            centre["sail_reflectance_factor"] = float(self._refl["sail_eff"][inside].mean())
+        return Hypothesis(centre, edges, log_prior, self._simulator(self._base, self._over, self._th, centre))
 
     @staticmethod
     def _simulator(base, over: dict[str, float], th, centre: dict[str, float]) -> Simulator:
@@ -225,6 +243,7 @@ class GridPosterior:
         """Drive every live cell by the commands sent, to the present; score the new telemetry."""
         if self.q0_m is None:
             self.start(view)
+        self._commands = view.commands
         live = [h for h in self.cells if h.alive]
         new = view.commands[self._applied :]
         for h in live:
@@ -236,11 +255,15 @@ class GridPosterior:
         if not self._lit(view):
             return
         self.n_lit += 1
-        q = view.light_time_seen_s * C_M_S
-        p_abs_seen = float(self.absorbed_power_W(view.T_seen_K))
+        p_abs = float(self.absorbed_power_W(view.T_seen_K))
+        sample = (view.light_time_seen_s * C_M_S, view.beta_seen, view.power_seen_W, p_abs)
+        self._samples.append(sample)
         for h in live:
-            self._score(h, q, view, p_abs_seen)
+            self._score(h, sample)
         self._reweigh()
+        if self._concentrated():
+            self._subdivide(view.t_s)
+            self._reweigh()
 
     def _lit(self, view: GroundView) -> bool:
         st = self.setup
@@ -250,7 +273,8 @@ class GridPosterior:
             and view.T_seen_K > T_LIT_K
         )
 
-    def _score(self, h: Hypothesis, q: float, view: GroundView, p_abs_seen: float) -> None:
+    def _score(self, h: Hypothesis, sample: tuple[float, float, float, float]) -> None:
+        q, beta_seen, power_seen, p_abs_seen = sample
         rows = h.sim.node_records()[0]
         i = int(np.searchsorted(rows[:, 2], q))
         if i == 0 or i >= len(rows):  # this sail has not reached the seen range by now: far off
@@ -259,17 +283,62 @@ class GridPosterior:
         a, b = rows[i - 1], rows[i]
         w = (q - a[2]) / max(b[2] - a[2], 1e-30)
         beta = a[3] + w * (b[3] - a[3])
-        e = min((math.log(view.beta_seen / beta) / self.sigma_beta) ** 2, CLIP) if beta > 0 and view.beta_seen > 0 else 0.0
+        e = min((math.log(beta_seen / beta) / self.sigma_beta) ** 2, CLIP) if beta > 0 and beta_seen > 0 else 0.0
         if a[5] > 0 and b[5] > 0:
             if abs(math.log(b[5] / a[5])) < 0.05:  # no power step between the nodes: the power is comparable
                 p_h = a[5] + w * (b[5] - a[5])
-                h.log_p.append(math.log(view.power_seen_W / p_h))
+                h.log_p.append(math.log(power_seen / p_h))
                 e += min((h.log_p[-1] / self.sigma_power) ** 2, CLIP)
             # absorbed per beam watt: the sail-frame Doppler factor, smooth across a power step
             ratio_h = a[6] / a[5] + w * (b[6] / b[5] - a[6] / a[5])
             if ratio_h > 0 and p_abs_seen > 0:
-                h.log_a.append(math.log(self.a_ref * (p_abs_seen / view.power_seen_W) / ratio_h))
+                h.log_a.append(math.log(self.a_ref * (p_abs_seen / power_seen) / ratio_h))
         h.sq.append(e)
+
+    # ------------------------------------------------------------------ refinement
+    def _concentrated(self) -> bool:
+        """Whether to subdivide now: refinements left, few cells alive, enough lit samples since the last."""
+        alive = sum(h.alive for h in self.cells)
+        return (
+            self.n_refined < self.refine
+            and "loop_gain" in self._edges
+            and alive <= self.refine_alive
+            and self.n_lit - self._lit_at_refine >= self.refine_after
+        )
+
+    def _subdivide(self, t_s: float) -> None:
+        """Split every live cell into ``split`` x ``split`` children, replayed from t = 0 and scored on every sample.
+
+        A child's simulator runs the commands actually sent from the launch to the present (one
+        simulator run, ~20 ms for a whole launch), then its residuals are those of every lit sample
+        so far, as if it had been a cell from the start. The children partition their parent, so the
+        mixture stays one over the prior; a dead cell stays dead (the telemetry ruled it out).
+        """
+        parents = [h for h in self.cells if h.alive]
+        self.sigma_beta *= self.sharpen
+        self.sigma_power *= self.sharpen
+        children: list[Hypothesis] = []
+        for p in parents:
+            names = list(p.edges)
+            spans = [_split(p.edges[k], self.split) for k in names]
+            for combo in product(*spans):
+                h = self._cell(dict(zip(names, combo, strict=True)))
+                if h is None:
+                    continue
+                for tc, c in self._commands:
+                    h.sim.set_controls(ground_time_s=tc, **{k: v for k, v in c.items() if k in _CONTROL_NAMES})
+                if h.sim.state.t_s < t_s - 1e-9:
+                    h.sim.advance_to(t_s)
+                for sample in self._samples:
+                    self._score(h, sample)
+                children.append(h)
+        if not children:
+            return
+        for p in parents:
+            p.alive, p.sim = False, None
+        self.cells = [h for h in self.cells if h not in parents] + children
+        self.n_refined += 1
+        self._lit_at_refine = self.n_lit
 
     def _log_post(self, h: Hypothesis, n_eff: float) -> float:
         n = len(h.sq)
@@ -394,11 +463,15 @@ class GridPosterior:
     def neighbours(self, h: Hypothesis, axis: str, direction: int = 0) -> list[Hypothesis]:
         """The cells next to ``h`` along one grid axis (``direction`` +1: above only, -1: below only, 0: both)."""
         lo, hi = h.edges[axis]
+        tol = 1e-9 * (self._edges[axis][-1] - self._edges[axis][0])
         out = []
         for c in self.cells:
-            if c is h or any(c.edges[k] != h.edges[k] for k in h.edges if k != axis):
+            # touching along the axis, overlapping along the others (cells of a refinement differ in size)
+            if c is h or any(c.edges[k][0] >= h.edges[k][1] - tol or c.edges[k][1] <= h.edges[k][0] + tol
+                             for k in h.edges if k != axis):
                 continue
-            if (direction >= 0 and c.edges[axis][0] == hi) or (direction <= 0 and c.edges[axis][1] == lo):
+            above, below = abs(c.edges[axis][0] - hi) < tol, abs(c.edges[axis][1] - lo) < tol
+            if (direction >= 0 and above) or (direction <= 0 and below):
                 out.append(c)
         return out
 
@@ -409,6 +482,12 @@ class GridPosterior:
 
 
 _CONTROL_NAMES = ("power_fraction", "cutoff_ratio", "focus_ratio")
+
+
+def _split(span: tuple[float, float], n: int) -> list[tuple[float, float]]:
+    e = np.linspace(span[0], span[1], n + 1)
+    e[0], e[-1] = span  # the parent's own edges, bit for bit (neighbours meet there)
+    return list(zip(e[:-1].tolist(), e[1:].tolist(), strict=True))
 
 
 def _reflectance_samples(prior: dict[str, Unknown]) -> dict[str, np.ndarray]:

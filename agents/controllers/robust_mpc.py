@@ -85,10 +85,14 @@ class RobustMPC(GroundPolicy):
         max_lookahead: int = 4,
         memory: int = 0,
         estimator: dict[str, Any] | None = None,
+        escape: bool = True,
+        affected_only: bool = False,
+        escape_excess: float = 0.0,
     ) -> None:
         super().__init__()
         self.target, self.z, self.horizon, self.mass = float(target), float(z), float(horizon), float(mass)
         self.max_lookahead, self.memory = int(max_lookahead), int(memory)
+        self.escape, self.affected_only, self.escape_excess = bool(escape), bool(affected_only), float(escape_excess)
         self.estimator_kwargs = dict(estimator or {})
         self._cut = _CutoffTracker(margin)
         self.est: GridPosterior | None = None
@@ -138,7 +142,8 @@ class RobustMPC(GroundPolicy):
             return {"power_fraction": 1.0, "cutoff_ratio": cut}
         sails = self.lookahead_set()
         p, excess = self._power(sails, view.t_s, cut, t_end, dt)
-        if excess > 0.0 and cut < CUT_TOP:
+        cap = float(self.est.absorbed_power_W(self.target * st.T_limit_K))
+        if self.escape and excess > self.escape_excess * cap and cut < CUT_TOP:
             p_top, excess_top = self._power(sails, view.t_s, CUT_TOP, t_end, dt)
             if excess_top < excess:
                 return {"power_fraction": p_top, "cutoff_ratio": CUT_TOP}
@@ -156,11 +161,12 @@ class RobustMPC(GroundPolicy):
             room = cap - dark
             excess = max(excess, float(-room.min()))
             gain = full - dark
-            if np.any(room < 0.0):
+            affected = gain > 1e-9 * cap
+            if np.any(room[affected] < 0.0) or (not self.affected_only and np.any(room < 0.0)):
                 p = 0.0
                 continue
             with np.errstate(divide="ignore", invalid="ignore"):
-                lim = np.where(gain > 1e-9 * cap, room / gain, np.inf)
+                lim = np.where(affected, room / gain, np.inf)
             p = min(p, float(np.clip(lim.min(), 0.0, 1.0)))
         return p, excess
 
