@@ -31,11 +31,11 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from mdep_env.core.constants import C_M_S
 from mdep_env.envs import batched_kernel as BK
 from mdep_env.envs.mdep import MDEPEnv, _ledger_dict
 from mdep_env.envs.vector import MDEPVectorEnv
 from mdep_env.physics import kernel as K
-from mdep_env.physics.constants import C_M_S
 from mdep_env.physics.first_compile import compile_notice
 
 __all__ = ["BatchedEpisodes", "MDEPBatchedVectorEnv", "SlotEnv", "make_vector_env", "merge_infos"]

@@ -8,7 +8,6 @@ reward. No physics is computed here.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -18,7 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from mdep_env.core.constants import C_M_S
-from mdep_env.core.mirrors import BandMirror, ConstantMirror, Mirror, TabulatedMirror
+from mdep_env.core.mirrors import BandMirror, Mirror, scaled_reflectance
 from mdep_env.envs.config import (
     _CONTROL_FIELD,
     ACTION_NAMES,
@@ -90,21 +89,8 @@ def _thermal(s: Scenario):
     return thermal_for_scenario(s)
 
 
-def _scale_reflectance(m: Mirror, f: float) -> Mirror:
-    """The mirror with every reflectance multiplied by ``f`` (clipped so that R + A <= 1)."""
-    if isinstance(m, ConstantMirror):
-        return ConstantMirror(min(m.R * f, 1.0 - m.A), m.A)
-    if isinstance(m, BandMirror):
-        return dataclasses.replace(
-            m, R_in=min(m.R_in * f, 1.0 - m.A_in), R_out=min(m.R_out * f, 1.0 - m.A_out)
-        )
-    if isinstance(m, TabulatedMirror):
-        k = m.kernel()
-        n = int(k.params[2])
-        grid = k.params[0] + k.params[1] * np.arange(n)
-        r, a = k.table[0], k.table[1]
-        return TabulatedMirror(grid, np.minimum(r * f, 1.0 - a), a, name=m.name, points=n)
-    raise ScenarioError(f"randomization.reflectance cannot scale a mirror of type {type(m).__name__}")
+# the estimator (agents/controllers/estimator.py) imports the env's scaling by this name
+_scale_reflectance = scaled_reflectance
 
 
 def _registered_id(made_with: Mapping[str, Any]) -> str | None:
@@ -132,6 +118,37 @@ def _title(made_with: Mapping[str, Any]) -> str:
 
 T_FINAL_KEY = "launch.t_final_s"
 """The override a reset cannot honour (the horizon sets the step count and the observation scale)."""
+
+
+def _scenario_and_controls(
+    scenario: str | Mapping[str, Any] | Scenario, overrides: Mapping[str, Any] | None, options: dict[str, Any]
+) -> tuple[Scenario, dict[str, Any], list[str]]:
+    """The env's scenario (fixed controls as its launch values), its checked options and the free controls."""
+    s = load_env_scenario(scenario, overrides)
+    opt = _env_options(s, options)
+    # fixed controls become the scenario's launch values
+    free = list(ACTION_NAMES)
+    fixed_over: dict[str, Any] = {}
+    for name, val in opt["fixed"].items():
+        free.remove(name)
+        if val is not None:
+            fixed_over[_CONTROL_FIELD[name]] = val
+    if s.model.diffraction != "gaussian_focus" and "focus_ratio" in free:
+        free.remove("focus_ratio")
+    if not free:
+        raise ScenarioError("env.fixed fixes every control; allowed: at least one free control")
+    moved = [n for n in ("cutoff_ratio", "focus_ratio") if n in free]
+    if s.solver.merge_after > 0 and moved:
+        raise ScenarioError(
+            f"solver.merge_after = {s.solver.merge_after}: a lumped tail needs a fixed cut-off and focus, and "
+            f"this env's actions move {' and '.join(moved)}; allowed 0 here (or fix them with env.fixed)"
+        )
+    if fixed_over:
+        try:
+            s = s.replace(fixed_over)
+        except ScenarioError as exc:
+            raise ScenarioError(f"env.fixed: {exc}") from None
+    return s, opt, free
 
 
 class MDEPEnv(gym.Env):
@@ -287,37 +304,22 @@ class MDEPEnv(gym.Env):
         self.render_mode = render_mode
         # the rendered frame's title: the registered id these arguments build (the same in every vector env)
         self._title = _title({"scenario": scenario, "overrides": overrides, "randomization": randomization, **options})
-        s = load_env_scenario(scenario, overrides)
-        opt = _env_options(s, options)
-        # fixed controls become the scenario's launch values
-        free = list(ACTION_NAMES)
-        fixed_over: dict[str, Any] = {}
-        for name, val in opt["fixed"].items():
-            free.remove(name)
-            if val is not None:
-                fixed_over[_CONTROL_FIELD[name]] = val
-        if s.model.diffraction != "gaussian_focus" and "focus_ratio" in free:
-            free.remove("focus_ratio")
-        if not free:
-            raise ScenarioError("env.fixed fixes every control; allowed: at least one free control")
-        moved = [n for n in ("cutoff_ratio", "focus_ratio") if n in free]
-        if s.solver.merge_after > 0 and moved:
-            raise ScenarioError(
-                f"solver.merge_after = {s.solver.merge_after}: a lumped tail needs a fixed cut-off and focus, and "
-                f"this env's actions move {' and '.join(moved)}; allowed 0 here (or fix them with env.fixed)"
-            )
-        if fixed_over:
-            try:
-                s = s.replace(fixed_over)
-            except ScenarioError as exc:
-                raise ScenarioError(f"env.fixed: {exc}") from None
+        s, opt, free = _scenario_and_controls(scenario, overrides, options)
         self.scenario: Scenario = s
         self.options: dict[str, Any] = opt
         self._rand = _randomization(
             randomization if randomization is not None else s.extra.get("randomization"), s
         )
+        self._init_physics(s, opt)
+        self._init_constants(s, opt)
+        self._init_actions(s, opt, free)
+        self._init_observations()
+        self._init_buffers(s)
 
-        # physics (with delayed telemetry the simulator records every node: the ground sees those)
+    # ---------------------------------------------------------------- set-up
+    def _init_physics(self, s: Scenario, opt: dict[str, Any]) -> None:
+        """The thermal model and the nominal simulator; the randomisation box checked against the solver budget."""
+        # with delayed telemetry the simulator records every node: the ground sees those
         self._th = _thermal(s)
         self._record = "spectrum" if opt["telemetry_delay"] else None
         self._base_sim = self._make_sim(s, self._th, record=self._record)
@@ -326,7 +328,8 @@ class MDEPEnv(gym.Env):
         self._checked_rand: dict[str, tuple[str, float, float]] | None = None
         self._check_box(self._rand, s, "randomization")
 
-        # constants of the nominal scenario
+    def _init_constants(self, s: Scenario, opt: dict[str, Any]) -> None:
+        """The nominal scenario's constants: steps, scales of the observation and the reward, thermal limits."""
         self._t_f = s.launch.t_final_s
         self._dt = opt["control_interval_s"]
         self._n_steps = max(1, math.ceil(self._t_f / self._dt - 1e-9))
@@ -354,7 +357,8 @@ class MDEPEnv(gym.Env):
             self._t_lim = self._t_fail = self._t_bg = None
         self._inv_t_lim = 1.0 / self._t_lim if self._t_lim else 0.0
 
-        # actions
+    def _init_actions(self, s: Scenario, opt: dict[str, Any], free: list[str]) -> None:
+        """The free controls in action order, their ranges and the action space; the options step() reads."""
         self.action_names: tuple[str, ...] = tuple(free)
         self._na = len(free)
         self._idx_p = free.index("power_fraction") if "power_fraction" in free else -1
@@ -375,7 +379,8 @@ class MDEPEnv(gym.Env):
         self._ledger_mode = opt["info_ledger"]
         self.action_space = spaces.Box(-1.0, 1.0, (self._na,), np.float32)
 
-        # observations
+    def _init_observations(self) -> None:
+        """The observation space (head, spectrum bins, last action) and its normalisers."""
         n_obs = len(_OBS_HEAD) + self._nb + self._na
         high_head = [1.0 / self._beta_ref if h is None else h for h in _OBS_HEAD_HIGH]
         low = np.array(list(_OBS_HEAD_LOW) + [0.0] * self._nb + [-1.0] * self._na, np.float32)
@@ -388,7 +393,8 @@ class MDEPEnv(gym.Env):
         self._bins_per_rad_s = self._nb / self._w_l
         self._n_obs = n_obs
 
-        # per-episode buffers (reused: reset clears them by resetting the counter)
+    def _init_buffers(self, s: Scenario) -> None:
+        """Per-episode buffers, reused: reset clears them by resetting the counter."""
         self._hist = np.zeros((self._n_steps + 1, _H_SPEC + self._nb))
         self._tel = np.zeros(_H_SPEC + self._nb)  # the newest sail state heard at the ground (telemetry)
         self._k = 0
@@ -415,10 +421,11 @@ class MDEPEnv(gym.Env):
         check_randomization_budget(s, rand, where, record=self._record, sail_reflectance=r_sail)
 
     @staticmethod
-    def _make_sim(s: Scenario, th, sail: Mirror | None = None, record: str | None = None) -> Simulator:
+    def _make_sim(s: Scenario, th, sail: Mirror | None = None, record: str | None = None,
+                  reuse: Simulator | None = None) -> Simulator:
         if sail is None and th is not None:
             sail = th.mirror
-        return Simulator(s, record=record, thermal=th.table if th is not None else None, sail=sail)
+        return Simulator(s, record=record, thermal=th.table if th is not None else None, sail=sail, reuse=reuse)
 
     def _episode_sim(
         self, rand: Mapping[str, tuple[str, float, float]], overrides: Mapping[str, Any]
@@ -484,12 +491,14 @@ class MDEPEnv(gym.Env):
         sail = None
         if "reflectance" in rand:
             base = th.mirror if (th is not None and th.mirror is not None) else sail_mirror(s)
-            sail = _scale_reflectance(base, f_sail)
+            sail = scaled_reflectance(base, f_sail)
         self._params = self._nominal_params(s, th)
         self._params["sail_reflectance_factor"] = f_sail
         self._params["ground_reflectance_factor"] = f_ground
         try:
-            return self._make_sim(s, th, sail, record=self._record)
+            # the last episode's buffers, not ~13 MB of new zeros (bit for bit the same episode:
+            # tests/envs/test_determinism.py); the previous simulator is not read after a reset
+            return self._make_sim(s, th, sail, record=self._record, reuse=self._sim)
         except ScenarioError as exc:  # a backstop: the box was checked when the randomisation was given
             drawn = ", ".join(f"{k} = {v:.6g}" for k, v in self._params.items() if isinstance(v, float))
             raise ScenarioError(f"the episode drawn at this reset ({drawn}) is refused: {exc}") from None
@@ -853,6 +862,11 @@ class MDEPEnv(gym.Env):
     def beta_ref(self) -> float:
         """Velocity scale of the observation (and, by default, 1 / reward_scale)."""
         return self._beta_ref
+
+    @property
+    def power_scale_W(self) -> float:
+        """Observation scale of the beam power at the sail, W: P0 / (1 - b), b the round-trip reflectance of M_DE."""
+        return self._p_max
 
     @property
     def reward_scale(self) -> float:
