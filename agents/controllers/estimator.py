@@ -159,7 +159,7 @@ class GridPosterior:
         self.sharpen = float(sharpen)
         self.n_refined = 0
         self._lit_at_refine = 0
-        self._samples: list[tuple[float, float, float, float]] = []  # (q m, beta, P W, P_abs W) per lit sample
+        self._samples: list[tuple[float, ...]] = []  # (q m, beta, P W, P_abs W, decision time s, emission time s)
         self._commands: list = []
         n = {**DEFAULT_CELLS, **(cells or {})}
         self._edges: dict[str, np.ndarray] = {}
@@ -256,7 +256,8 @@ class GridPosterior:
             return
         self.n_lit += 1
         p_abs = float(self.absorbed_power_W(view.T_seen_K))
-        sample = (view.light_time_seen_s * C_M_S, view.beta_seen, view.power_seen_W, p_abs)
+        v_seen = view.t_seen_s - view.light_time_seen_s  # the emission time of the light the sail then received
+        sample = (view.light_time_seen_s * C_M_S, view.beta_seen, view.power_seen_W, p_abs, view.t_s, v_seen)
         self._samples.append(sample)
         for h in live:
             self._score(h, sample)
@@ -273,9 +274,11 @@ class GridPosterior:
             and view.T_seen_K > T_LIT_K
         )
 
-    def _score(self, h: Hypothesis, sample: tuple[float, float, float, float]) -> None:
-        q, beta_seen, power_seen, p_abs_seen = sample
+    def _score(self, h: Hypothesis, sample: tuple[float, ...]) -> None:
+        q, beta_seen, power_seen, p_abs_seen, t_s, v_seen = sample
         rows = h.sim.node_records()[0]
+        # the nodes the cell had at that decision: a cell replayed later scores a sample as it would have then
+        rows = rows[: int(np.searchsorted(rows[:, 0], t_s + 1e-9, side="right"))]
         i = int(np.searchsorted(rows[:, 2], q))
         if i == 0 or i >= len(rows):  # this sail has not reached the seen range by now: far off
             h.sq.append(2.0 * CLIP)
@@ -284,15 +287,24 @@ class GridPosterior:
         w = (q - a[2]) / max(b[2] - a[2], 1e-30)
         beta = a[3] + w * (b[3] - a[3])
         e = min((math.log(beta_seen / beta) / self.sigma_beta) ** 2, CLIP) if beta > 0 and beta_seen > 0 else 0.0
-        if a[5] > 0 and b[5] > 0:
-            if abs(math.log(b[5] / a[5])) < 0.05:  # no power step between the nodes: the power is comparable
-                p_h = a[5] + w * (b[5] - a[5])
-                h.log_p.append(math.log(power_seen / p_h))
-                e += min((h.log_p[-1] / self.sigma_power) ** 2, CLIP)
-            # absorbed per beam watt: the sail-frame Doppler factor, smooth across a power step
-            ratio_h = a[6] / a[5] + w * (b[6] / b[5] - a[6] / a[5])
-            if ratio_h > 0 and p_abs_seen > 0:
-                h.log_a.append(math.log(self.a_ref * (p_abs_seen / power_seen) / ratio_h))
+        # the beam power and the absorbed share at the same emission time v (the ground time of the direct
+        # light arriving): the light of the same commands, so a power step sent from the ground sits at
+        # the same v in the seen and the cell's records whatever their ranges. At the same range q
+        # instead, a sail 0.5 % slow compares the two sides of a step (residuals of ln P up to 0.8 at
+        # the truth's own parameters, selection seed 1055)
+        j = int(np.searchsorted(rows[:, 1], v_seen))
+        if 0 < j < len(rows):
+            a, b = rows[j - 1], rows[j]
+            w = (v_seen - a[1]) / max(b[1] - a[1], 1e-30)
+            if a[5] > 0 and b[5] > 0:
+                if abs(math.log(b[5] / a[5])) < 0.05:  # no power step between the nodes: the power is comparable
+                    p_h = a[5] + w * (b[5] - a[5])
+                    h.log_p.append(math.log(power_seen / p_h))
+                    e += min((h.log_p[-1] / self.sigma_power) ** 2, CLIP)
+                # absorbed per beam watt: the sail-frame Doppler factor and the mix of direct and recycled light
+                ratio_h = a[6] / a[5] + w * (b[6] / b[5] - a[6] / a[5])
+                if ratio_h > 0 and p_abs_seen > 0:
+                    h.log_a.append(math.log(self.a_ref * (p_abs_seen / power_seen) / ratio_h))
         h.sq.append(e)
 
     # ------------------------------------------------------------------ refinement
@@ -322,16 +334,9 @@ class GridPosterior:
             names = list(p.edges)
             spans = [_split(p.edges[k], self.split) for k in names]
             for combo in product(*spans):
-                h = self._cell(dict(zip(names, combo, strict=True)))
-                if h is None:
-                    continue
-                for tc, c in self._commands:
-                    h.sim.set_controls(ground_time_s=tc, **{k: v for k, v in c.items() if k in _CONTROL_NAMES})
-                if h.sim.state.t_s < t_s - 1e-9:
-                    h.sim.advance_to(t_s)
-                for sample in self._samples:
-                    self._score(h, sample)
-                children.append(h)
+                h = self._replayed(dict(zip(names, combo, strict=True)), t_s)
+                if h is not None:
+                    children.append(h)
         if not children:
             return
         for p in parents:
@@ -339,6 +344,24 @@ class GridPosterior:
         self.cells = [h for h in self.cells if h not in parents] + children
         self.n_refined += 1
         self._lit_at_refine = self.n_lit
+
+    def _replayed(self, edges: dict[str, tuple[float, float]], t_s: float) -> Hypothesis | None:
+        """A new cell over ``edges`` as if it had been one from the start: its simulator driven from t = 0
+        by every command sent, to ``t_s``, and its residuals those of every lit sample so far."""
+        h = self._cell(edges)
+        if h is None:
+            return None
+        # the very calls a cell of the first grid got, one decision at a time (the solver stops at each
+        # decision, so the same stops give the same nodes)
+        for tc, c in self._commands:
+            if h.sim.state.t_s < tc - 1e-9:
+                h.sim.advance_to(tc)
+            h.sim.set_controls(ground_time_s=tc, **{k: v for k, v in c.items() if k in _CONTROL_NAMES})
+        if h.sim.state.t_s < t_s - 1e-9:
+            h.sim.advance_to(t_s)
+        for sample in self._samples:
+            self._score(h, sample)
+        return h
 
     def _log_post(self, h: Hypothesis, n_eff: float) -> float:
         n = len(h.sq)

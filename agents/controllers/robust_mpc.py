@@ -70,6 +70,18 @@ class RobustMPC(GroundPolicy):
         prediction in the last ``memory`` comparable samples (0: not at all).
     estimator : dict
         Keyword arguments of :class:`GridPosterior`.
+    escape : bool
+        Whether to try the top cut-off when the dark look-ahead passes the set point.
+    all_steps : bool
+        Whether a step past the set point in the dark look-ahead forces the power to 0 even when the
+        light sent now cannot reach the sail by then (the first version's rule). Otherwise only the
+        steps this command heats limit it: the heat of the others is already in flight, and the
+        cut-off escape is what can still cool them.
+    escape_excess : float
+        The escape is tried only above this excess over the set point's absorbed power (a fraction of it).
+    misfit, misfit_heat : float
+        When the best cell's mean squared scaled residual exceeds ``misfit`` (no cell fits the
+        telemetry), every sail's heating is raised by ``misfit_heat`` (a fraction). Off by default.
     """
 
     name = "robust_mpc"
@@ -86,13 +98,16 @@ class RobustMPC(GroundPolicy):
         memory: int = 0,
         estimator: dict[str, Any] | None = None,
         escape: bool = True,
-        affected_only: bool = False,
+        all_steps: bool = False,
         escape_excess: float = 0.0,
+        misfit: float = float("inf"),
+        misfit_heat: float = 0.0,
     ) -> None:
         super().__init__()
         self.target, self.z, self.horizon, self.mass = float(target), float(z), float(horizon), float(mass)
         self.max_lookahead, self.memory = int(max_lookahead), int(memory)
-        self.escape, self.affected_only, self.escape_excess = bool(escape), bool(affected_only), float(escape_excess)
+        self.escape, self.all_steps, self.escape_excess = bool(escape), bool(all_steps), float(escape_excess)
+        self.misfit, self.misfit_heat = float(misfit), float(misfit_heat)
         self.estimator_kwargs = dict(estimator or {})
         self._cut = _CutoffTracker(margin)
         self.est: GridPosterior | None = None
@@ -115,7 +130,9 @@ class RobustMPC(GroundPolicy):
         for axis in ("loop_gain", "payload_ratio"):
             if axis in cells[0].edges:
                 cells += [n for n in est.neighbours(cells[0], axis, +1) if n.alive and n not in cells]
-        return [(h, h.absorptance(self.z, est.sigma_log_a, a_range) * h.power_correction(self.memory)) for h in cells]
+        sq = cells[0].sq
+        heat = 1.0 + self.misfit_heat if sq and float(np.mean(sq)) > self.misfit else 1.0
+        return [(h, h.absorptance(self.z, est.sigma_log_a, a_range) * h.power_correction(self.memory) * heat) for h in cells]
 
     def _hottest_of_prior(self) -> list[Hypothesis]:
         """The cells of the highest loop gain (the most recycled light), lightest, middle and heaviest payload."""
@@ -154,6 +171,7 @@ class RobustMPC(GroundPolicy):
         est = self.est
         cap = float(est.absorbed_power_W(self.target * self.setup.T_limit_K))
         p, excess = 1.0, 0.0
+        self.sail_limits: list[tuple[Hypothesis, float, float]] = []  # (cell, A, its own highest power): diagnostics
         for h, a in sails:
             scale = a / est.a_ref
             dark_K, full_K = lookahead(h.sim, t, cut, t_end, dt, self.horizon)
@@ -162,12 +180,14 @@ class RobustMPC(GroundPolicy):
             excess = max(excess, float(-room.min()))
             gain = full - dark
             affected = gain > 1e-9 * cap
-            if np.any(room[affected] < 0.0) or (not self.affected_only and np.any(room < 0.0)):
-                p = 0.0
-                continue
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lim = np.where(affected, room / gain, np.inf)
-            p = min(p, float(np.clip(lim.min(), 0.0, 1.0)))
+            if np.any(room[affected] < 0.0) or (self.all_steps and np.any(room < 0.0)):
+                p_h = 0.0
+            else:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    lim = np.where(affected, room / gain, np.inf)
+                p_h = float(np.clip(lim.min(), 0.0, 1.0))
+            self.sail_limits.append((h, a, p_h))
+            p = min(p, p_h)
         return p, excess
 
 

@@ -45,15 +45,16 @@ def test_declared_prior_is_the_randomisation(env_id):
 class _Watch(GroundPolicy):
     """The predictive thermostat, with an estimator watching the ground view it gets."""
 
-    def __init__(self, env_id: str) -> None:
+    def __init__(self, env_id: str, **est_kwargs) -> None:
         super().__init__()
         self.inner = thermostat.tuned(env_id, "predictive_thermostat")
+        self.est_kwargs = est_kwargs
         self.log: list[dict] = []
 
     def reset(self, setup=None) -> None:
         super().reset(setup)
         self.inner.reset(setup)
-        self.est = GridPosterior(self.setup)
+        self.est = GridPosterior(self.setup, **self.est_kwargs)
         self.log = []
 
     def controls(self, view):
@@ -199,3 +200,75 @@ def test_distill_config_takes_the_robust_mpc_as_teacher():
     env_id, _, _, s = load_distill_config(cfg)
     teacher = make_teacher(env_id, s)
     assert isinstance(teacher, RobustMPC) and not teacher.privileged
+
+
+def test_refinement_children_partition_their_parent_and_replay_the_launch():
+    """A refinement's children hold their parent's prior mass, and a child replayed from t = 0 with the
+    commands sent is the launch the parent's simulator was driven through one decision at a time."""
+    env_id = "MDEP-Identify-v0"
+    env = gym.make(env_id)
+    setup = setup_of(env, env_id)
+    pol = _Watch(env_id, refine=1)
+    run_ground_episode(env, pol, 201, env_id, setup)
+    assert pol.est.n_refined == 1  # an estimator allowed one refinement makes it on a launch like this one
+    est = GridPosterior(setup, refine=0)
+    rec = run_ground_episode(env, _Driven(env_id, est), 201, env_id, setup)
+    t_end = rec.t_s[-2]  # the last decision
+    parents = [h for h in est.cells if h.alive]
+    assert 1 <= len(parents) <= 8
+    p = parents[0]
+    twin = est._replayed(p.edges, t_end)
+    np.testing.assert_allclose(twin.sim.node_records()[0], p.sim.node_records()[0], rtol=1e-9, atol=0.0)
+    np.testing.assert_allclose(twin.sq, p.sq, rtol=1e-6, atol=1e-9)
+    before = {id(h): h for h in est.cells}
+    est._subdivide(t_end)
+    children = [h for h in est.cells if id(h) not in before]
+    assert not any(h.alive for h in parents)
+    for h in parents:
+        mine = [c for c in children
+                if all(h.edges[k][0] <= c.edges[k][0] and c.edges[k][1] <= h.edges[k][1] for k in h.edges)]
+        assert 1 <= len(mine) <= 9
+        assert sum(math.exp(c.log_prior) for c in mine) == pytest.approx(math.exp(h.log_prior), rel=1e-9)
+
+
+class _Driven(GroundPolicy):
+    """The predictive thermostat at the controls, a given estimator updated at each decision."""
+
+    def __init__(self, env_id: str, est: GridPosterior) -> None:
+        super().__init__()
+        self.inner = thermostat.tuned(env_id, "predictive_thermostat")
+        self.est = est
+
+    def reset(self, setup=None) -> None:
+        super().reset(setup)
+        self.inner.reset(setup)
+
+    def controls(self, view):
+        self.est.update(view)
+        return self.inner.controls(view)
+
+
+def test_power_is_not_limited_by_a_step_the_command_cannot_reach(monkeypatch):
+    """A step already past the set point before the light sent now arrives does not force the power to 0
+    (its heat is in flight); the first version's rule (``all_steps``) did."""
+    from agents.controllers import robust_mpc
+    from agents.controllers.ground import decode
+
+    env_id = "MDEP-Identify-v0"
+    env = gym.make(env_id)
+    setup = setup_of(env, env_id)
+    obs, _ = env.reset(seed=0)
+    est = GridPosterior(setup)
+    est.start(decode(obs, setup, 0.0, 0, []))
+    dark_K, full_K = np.array([980.0, 900.0, 900.0]), np.array([980.0, 990.0, 900.0])
+    monkeypatch.setattr(robust_mpc, "lookahead", lambda *a, **k: (dark_K, full_K))
+    sails = [(est.cells[0], est.a_ref)]  # the reference absorptance: the peaks are the sail's own
+    cap, dark, full = (float(est.absorbed_power_W(x)) for x in (0.975 * setup.T_limit_K, 900.0, 990.0))
+    for all_steps, expect in ((False, (cap - dark) / (full - dark)), (True, 0.0)):
+        pol = RobustMPC(target=0.975, all_steps=all_steps)
+        pol.reset(setup)
+        pol.est = est
+        p, excess = pol._power(sails, 0.0, 0.5, 15.0, setup.control_interval_s)
+        assert p == pytest.approx(expect, rel=1e-9)
+        assert excess == pytest.approx(float(est.absorbed_power_W(980.0)) - cap, rel=1e-9)
+    assert 0.5 < (cap - dark) / (full - dark) < 1.0
