@@ -50,6 +50,12 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "refine1": {"estimator": {"refine": 1}},
     "refine2": {"estimator": {"refine": 2}},
     "payload20": {"estimator": {"cells": {"payload_ratio": 20}, "max_cells": 200}},
+    "fitbeta": {"estimator": {"fit_beta": True}},
+    "fitbeta_refine1": {"estimator": {"fit_beta": True, "refine": 1}},
+    "refine1_nb": {"neighbours": False, "estimator": {"refine": 1}},
+    "refine1_best": {"neighbours": False, "max_lookahead": 1, "estimator": {"refine": 1}},
+    "refine1_t099": {"target": 0.99, "estimator": {"refine": 1}},
+    "refine1_nb_t0985": {"target": 0.985, "neighbours": False, "estimator": {"refine": 1}},
 }
 """Settings over the shipped ones. ``first``: the controller as first shipped (every step past the set
 point forces the power to 0, no refinement, no misfit guard); ``refineN``: the estimator subdivides
@@ -68,7 +74,7 @@ def settings(name: str, env_id: str) -> dict[str, Any]:
         "target": base.target, "margin": base._cut.margin, "z": base.z, "horizon": base.horizon, "mass": base.mass,
         "max_lookahead": base.max_lookahead, "memory": base.memory, "escape": base.escape,
         "escape_excess": base.escape_excess, "misfit": base.misfit, "misfit_heat": base.misfit_heat,
-        "all_steps": base.all_steps, "estimator": dict(base.estimator_kwargs),
+        "all_steps": base.all_steps, "neighbours": base.neighbours, "estimator": dict(base.estimator_kwargs),
     }
     if name != "robust_mpc":
         over = VARIANTS[name]
@@ -177,7 +183,7 @@ class _Traced(RobustMPC):
         best = est.plausible(1.0)[0]
         self.rows.append({
             "t": view.t_s, "p": c["power_fraction"], "cut": c["cutoff_ratio"], "n_lit": est.n_lit,
-            "alive": len(alive), "best": dict(best.centre), "best_msq": float(np.mean(best.sq)) if best.sq else None,
+            "alive": len(alive), "best": dict(best.centre), "best_msq": est.misfit(best) if best.sq else None,
             "sails": [(dict(h.centre), a, p) for h, a, p in getattr(self, "sail_limits", [])],
         })
         return c

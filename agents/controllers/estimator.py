@@ -92,6 +92,9 @@ class Hypothesis:
     sq: list[float] = field(default_factory=list)  # squared scaled residuals per lit sample
     log_a: list[float] = field(default_factory=list)  # ln A per lit sample
     log_p: list[float] = field(default_factory=list)  # ln (P_seen / P_cell) per comparable sample
+    r_beta: list[float] = field(default_factory=list)  # ln (beta_seen / beta_cell) per lit sample (nan: far off)
+    e_rest: list[float] = field(default_factory=list)  # the rest of each sample's squared residual (the power's)
+    beta_span: tuple[float, float] = (0.0, 0.0)  # ln beta offsets the cell's own extent explains (fit_beta)
     alive: bool = True
     log_post: float = 0.0
 
@@ -131,6 +134,17 @@ class GridPosterior:
         Floor of a cell's uncertainty in ln A.
     max_cells : int
         Refuse a grid with more cells (the cost bound: one simulator advance per cell and decision).
+    refine, split, refine_alive, refine_after : int
+        At most ``refine`` times, once at most ``refine_alive`` cells are alive and ``refine_after`` lit
+        samples have come since the last refinement, every live cell is split into ``split`` parts per
+        axis, each child replayed from t = 0 (:meth:`_replayed`). The first grid's cells are ~2 % of loop
+        gain and 0.1 of payload wide; the look-ahead runs on cell centres, and on selection seeds
+        1000-1099 one refinement raised the robust MPC from 0.815 to 0.850 of the exact-model MPC
+        (``benchmarks/robust_mpc_variants.py``), a second one added nothing (0.850).
+    sharpen : float
+        Factor on ``sigma_beta`` and ``sigma_power`` at each refinement (1: unchanged).
+    fit_beta : bool
+        Score beta about the best offset the cell's own extent explains (:meth:`misfit`), off by default.
     """
 
     def __init__(
@@ -143,11 +157,12 @@ class GridPosterior:
         drop: float = 8.0,
         sigma_log_a: float = 0.002,
         max_cells: int = 128,
-        refine: int = 0,
+        refine: int = 1,
         split: int = 3,
         refine_alive: int = 4,
         refine_after: int = 6,
         sharpen: float = 1.0,
+        fit_beta: bool = False,
     ) -> None:
         self.setup = setup
         self.prior: dict[str, Unknown] = {u.name: u for u in setup.prior}
@@ -157,6 +172,7 @@ class GridPosterior:
         self.refine, self.split = int(refine), int(split)
         self.refine_alive, self.refine_after = int(refine_alive), int(refine_after)
         self.sharpen = float(sharpen)
+        self.fit_beta = bool(fit_beta)
         self.n_refined = 0
         self._lit_at_refine = 0
         self._samples: list[tuple[float, ...]] = []  # (q m, beta, P W, P_abs W, decision time s, emission time s)
@@ -190,6 +206,7 @@ class GridPosterior:
         self._base, self._over, self._th = base, over, th
         self._table = th.table
         self.a_ref = float(th.mirror.A_in) if th.mirror is not None else math.nan
+        self._r_sail = float(th.mirror.R_in) if th.mirror is not None else 0.0  # the nominal in-band R_S (thrust 1 + R)
         self._p_grid = np.geomspace(1e-12, 1e6, 4000)  # W absorbed: the thermal table inverted on it
         self._log_t = np.log(np.asarray(self._table.temperature_K(self._p_grid), dtype=np.float64))
         self._log_p = np.log(self._p_grid)
@@ -222,7 +239,9 @@ class GridPosterior:
                 return None  # a corner of the product's range the prior does not reach
             log_prior += math.log(inside.mean())
             centre["sail_reflectance_factor"] = float(self._refl["sail_eff"][inside].mean())
-        return Hypothesis(centre, edges, log_prior, self._simulator(self._base, self._over, self._th, centre))
+        h = Hypothesis(centre, edges, log_prior, self._simulator(self._base, self._over, self._th, centre))
+        h.beta_span = self._beta_span(h)
+        return h
 
     @staticmethod
     def _simulator(base, over: dict[str, float], th, centre: dict[str, float]) -> Simulator:
@@ -282,11 +301,15 @@ class GridPosterior:
         i = int(np.searchsorted(rows[:, 2], q))
         if i == 0 or i >= len(rows):  # this sail has not reached the seen range by now: far off
             h.sq.append(2.0 * CLIP)
+            h.r_beta.append(math.nan)
+            h.e_rest.append(2.0 * CLIP)
             return
         a, b = rows[i - 1], rows[i]
         w = (q - a[2]) / max(b[2] - a[2], 1e-30)
         beta = a[3] + w * (b[3] - a[3])
-        e = min((math.log(beta_seen / beta) / self.sigma_beta) ** 2, CLIP) if beta > 0 and beta_seen > 0 else 0.0
+        r_beta = math.log(beta_seen / beta) if beta > 0 and beta_seen > 0 else 0.0
+        e_beta = min((r_beta / self.sigma_beta) ** 2, CLIP)
+        e = 0.0
         # the beam power and the absorbed share at the same emission time v (the ground time of the direct
         # light arriving): the light of the same commands, so a power step sent from the ground sits at
         # the same v in the seen and the cell's records whatever their ranges. At the same range q
@@ -305,7 +328,9 @@ class GridPosterior:
                 ratio_h = a[6] / a[5] + w * (b[6] / b[5] - a[6] / a[5])
                 if ratio_h > 0 and p_abs_seen > 0:
                     h.log_a.append(math.log(self.a_ref * (p_abs_seen / power_seen) / ratio_h))
-        h.sq.append(e)
+        h.r_beta.append(r_beta)
+        h.e_rest.append(e)
+        h.sq.append(e_beta + e)
 
     # ------------------------------------------------------------------ refinement
     def _concentrated(self) -> bool:
@@ -365,7 +390,39 @@ class GridPosterior:
 
     def _log_post(self, h: Hypothesis, n_eff: float) -> float:
         n = len(h.sq)
-        return h.log_prior - 0.5 * float(np.mean(h.sq)) * min(n, n_eff) if n else h.log_prior
+        if not n:
+            return h.log_prior
+        return h.log_prior - 0.5 * self.misfit(h) * min(n, n_eff)
+
+    def misfit(self, h: Hypothesis) -> float:
+        """A cell's mean squared scaled residual per lit sample.
+
+        With ``fit_beta``, the beta residuals are taken about the one ln beta offset within what the
+        cell's own extent explains (:meth:`_beta_span`), not about its centre: at the same range beta
+        goes as sqrt((1 + R_S) / (1 + payload)), so a cell whose centre is 0.05 of payload off misfits
+        beta by ~2.5 % (6 sigma squared) at every sample, and a grid scored at its centres prefers a
+        wrong loop gain whose extra light makes up the mass (selection seed 1055: the best cell 0.986
+        against the truth's 0.959).
+        """
+        if not self.fit_beta or not h.r_beta:
+            return float(np.mean(h.sq))
+        r = np.asarray(h.r_beta)
+        ok = np.isfinite(r)
+        c = float(np.clip(np.mean(r[ok]), *h.beta_span)) if ok.any() else 0.0
+        e_beta = np.where(ok, np.minimum(((np.where(ok, r, 0.0) - c) / self.sigma_beta) ** 2, CLIP), 0.0)
+        return float(np.mean(e_beta + np.asarray(h.e_rest)))
+
+    def _beta_span(self, h: Hypothesis) -> tuple[float, float]:
+        """The ln beta offsets from the cell's centre that a sail inside the cell shows (payload and sail R)."""
+        eta_lo, eta_hi = h.edges.get("payload_ratio", (0.0, 0.0))
+        eta_c = h.centre.get("payload_ratio", 0.0)
+        r_c = r_lo = r_hi = self._r_sail
+        if "loop_gain" in h.edges:
+            f = self._refl["sail_eff"][self._in_gain_cell(h.edges["loop_gain"])]
+            r_c, r_lo, r_hi = (self._r_sail * x for x in (h.centre["sail_reflectance_factor"], f.min(), f.max()))
+        lo = 0.5 * math.log((1.0 + r_lo) * (1.0 + eta_c) / ((1.0 + r_c) * (1.0 + eta_hi)))
+        hi = 0.5 * math.log((1.0 + r_hi) * (1.0 + eta_c) / ((1.0 + r_c) * (1.0 + eta_lo)))
+        return lo, hi
 
     def _reweigh(self) -> None:
         for h in self.cells:

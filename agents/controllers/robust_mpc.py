@@ -79,6 +79,8 @@ class RobustMPC(GroundPolicy):
         cut-off escape is what can still cool them.
     escape_excess : float
         The escape is tried only above this excess over the set point's absorbed power (a fraction of it).
+    neighbours : bool
+        Whether the best cell's next hotter neighbours join the look-ahead.
     misfit, misfit_heat : float
         When the best cell's mean squared scaled residual exceeds ``misfit`` (no cell fits the
         telemetry), every sail's heating is raised by ``misfit_heat`` (a fraction). Off by default.
@@ -102,12 +104,14 @@ class RobustMPC(GroundPolicy):
         escape_excess: float = 0.0,
         misfit: float = float("inf"),
         misfit_heat: float = 0.0,
+        neighbours: bool = False,
     ) -> None:
         super().__init__()
         self.target, self.z, self.horizon, self.mass = float(target), float(z), float(horizon), float(mass)
         self.max_lookahead, self.memory = int(max_lookahead), int(memory)
         self.escape, self.all_steps, self.escape_excess = bool(escape), bool(all_steps), float(escape_excess)
         self.misfit, self.misfit_heat = float(misfit), float(misfit_heat)
+        self.neighbours = bool(neighbours)
         self.estimator_kwargs = dict(estimator or {})
         self._cut = _CutoffTracker(margin)
         self.est: GridPosterior | None = None
@@ -127,11 +131,10 @@ class RobustMPC(GroundPolicy):
         cells = est.plausible(self.mass)[: self.max_lookahead]
         # and the best cell's next hotter neighbours (more recycled light, a slower sail and less Doppler
         # loss): the truth may lie past its edge
-        for axis in ("loop_gain", "payload_ratio"):
+        for axis in ("loop_gain", "payload_ratio") if self.neighbours else ():
             if axis in cells[0].edges:
                 cells += [n for n in est.neighbours(cells[0], axis, +1) if n.alive and n not in cells]
-        sq = cells[0].sq
-        heat = 1.0 + self.misfit_heat if sq and float(np.mean(sq)) > self.misfit else 1.0
+        heat = 1.0 + self.misfit_heat if cells[0].sq and est.misfit(cells[0]) > self.misfit else 1.0
         return [(h, h.absorptance(self.z, est.sigma_log_a, a_range) * h.power_correction(self.memory) * heat) for h in cells]
 
     def _hottest_of_prior(self) -> list[Hypothesis]:
@@ -260,8 +263,11 @@ TUNING_SEEDS = list(range(0, 16))
 """Tuning seeds of the robust MPC (below the selection range 1000-1099 and the held-out 10,000 up)."""
 
 
-TARGETS = {"MDEP-Delayed-v0": (0.955, 0.965, 0.975, 0.985, 0.99, 0.995)}
-"""Set points searched per task (default 0.955-0.985): on Delayed, where only A is drawn, 0.985 was the best of those."""
+TARGETS = {"MDEP-Delayed-v0": (0.955, 0.965, 0.975, 0.985, 0.99, 0.995), "MDEP-Identify-v0": (0.975, 0.985, 0.99, 0.995)}
+"""Set points searched per task (default 0.955-0.985): on Delayed, where only A is drawn, 0.985 was the best of those;
+on Identify, with the refined estimator (2026-12-22), 0.975 had been the best of the first design's search."""
+MARGINS = {"MDEP-Identify-v0": (1.02,)}
+"""Cut-off margins searched per task (default 1.005 and 1.02): on Identify 1.02 won the first design's search."""
 
 
 def tune(env_id: str, verbose: bool = False, seeds: list[int] | None = None) -> dict[str, Any]:
@@ -270,7 +276,7 @@ def tune(env_id: str, verbose: bool = False, seeds: list[int] | None = None) -> 
 
     seeds = seeds or (TUNING_SEEDS if task(env_id).randomized else [0])
     targets = TARGETS.get(env_id, (0.955, 0.965, 0.975, 0.985))
-    grid = [{"target": t, "margin": m} for t in targets for m in (1.005, 1.02)]
+    grid = [{"target": t, "margin": m} for t in targets for m in MARGINS.get(env_id, (1.005, 1.02))]
     out = grid_search(env_id, RobustMPC, grid, seeds, verbose)
     save_tuned(env_id, "robust_mpc", out)
     return out

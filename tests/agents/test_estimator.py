@@ -272,3 +272,30 @@ def test_power_is_not_limited_by_a_step_the_command_cannot_reach(monkeypatch):
         assert p == pytest.approx(expect, rel=1e-9)
         assert excess == pytest.approx(float(est.absorbed_power_W(980.0)) - cap, rel=1e-9)
     assert 0.5 < (cap - dark) / (full - dark) < 1.0
+
+
+def test_fit_beta_takes_beta_about_the_offset_the_cell_explains():
+    """With ``fit_beta`` a cell's beta residuals count about the ln beta offset its own extent explains
+    (a heavier sail inside the cell is slower: a negative offset), clipped to that span; without it,
+    about the centre."""
+    from agents.controllers.ground import decode
+
+    env_id = "MDEP-Identify-v0"
+    env = gym.make(env_id)
+    setup = setup_of(env, env_id)
+    obs, _ = env.reset(seed=0)
+    fit, plain = GridPosterior(setup, fit_beta=True), GridPosterior(setup)
+    for est in (fit, plain):
+        est.start(decode(obs, setup, 0.0, 0, []))
+    h = next(c for c in fit.cells if c.edges["payload_ratio"][0] > 0.25)
+    lo, hi = h.beta_span
+    eta_lo, eta_hi = h.edges["payload_ratio"]
+    assert lo < 0.0 < hi
+    # at least the payload's share of the span: beta ~ (1 + payload)^(-1/2) at the same range
+    assert lo <= 0.5 * math.log((1 + h.centre["payload_ratio"]) / (1 + eta_hi)) + 1e-12
+    assert hi >= 0.5 * math.log((1 + h.centre["payload_ratio"]) / (1 + eta_lo)) - 1e-12
+    sb = fit.sigma_beta
+    for x, expect_fit in ((0.5 * hi, 0.0), (hi + 2.0 * sb, 4.0), (lo - 1.0 * sb, 1.0)):
+        h.r_beta, h.e_rest, h.sq = [x] * 5, [0.5] * 5, [min((x / sb) ** 2, 9.0) + 0.5] * 5
+        assert fit.misfit(h) == pytest.approx(expect_fit + 0.5, rel=1e-9)
+        assert plain.misfit(h) == pytest.approx(min((x / sb) ** 2, 9.0) + 0.5, rel=1e-9)
