@@ -14,19 +14,22 @@ and the temperature of one solver node. From these, :class:`GridPosterior` keeps
   carries. A grid over the two factors themselves put its cells off that ridge and lost the truth's.
   Each cell is a hypothesis: its own :class:`Simulator` at the cell's centre (the split at the prior's
   mean sail factor within the cell), driven by the commands actually sent. Each lit telemetry sample is compared with
-  the hypothesis's node *at the same range q* (not at the same time: a lighter sail gets there
-  sooner), by the log-residuals of beta and of the beam power at the sail, each scaled by a model
+  the hypothesis's nodes: beta *at the same range q* (not at the same time: a lighter sail gets there
+  sooner), the beam power at the sail *at the same emission time v* (the light of the same commands),
+  by their log-residuals, each scaled by a model
   discrepancy (``sigma_beta``, ``sigma_power``: a cell's centre is not the truth) and clipped, so a
   sample next to a power step cannot veto a cell alone. The log-likelihood of a cell is the mean
   squared residual times ``min(n, n_eff)``: the residuals of one cell are one bias seen again and
   again, not independent noise, and ``n_eff`` (set on tuning seeds for coverage) says how many
   independent looks the telemetry is worth. A cell far behind the best (``drop``) stops being
-  simulated;
+  simulated. Once few cells are left, each is split and its children replayed from t = 0
+  (``refine``; a grid scored at coarse centres trades a payload error for a loop-gain error);
 * **the absorptance** A analytically per cell: the sail's temperature is an equilibrium, so a lit
   sample gives the absorbed power ``P_abs(T_seen)`` (the thermal table inverted) and the hypothesis's
   node the absorbed power per watt of beam at its own reference absorptance (the sail-frame Doppler
-  factor is the hypothesis's), hence ``A = A_ref (P_abs/P)_seen / (P_abs/P)_h``. The spread of these
-  values over a cell's samples, with a floor ``sigma_log_a``, is that cell's uncertainty in ln A.
+  factor and the mix of direct and recycled light are the hypothesis's, at the same emission time),
+  hence ``A = A_ref (P_abs/P)_seen / (P_abs/P)_h``. The spread of these values over a cell's
+  samples, with a floor ``sigma_log_a``, is that cell's uncertainty in ln A.
 
 Credible intervals are those of the mixture: uniform within each cell for the payload (a cell that
 survives does not know where inside it the truth lies), the prior restricted to the cell's loop gains

@@ -5,8 +5,9 @@ with the commands sent and scores the new telemetry. The look-ahead then runs on
 not on one nominal model:
 
 * **which sails**: the most probable cells holding ``mass`` of the posterior (at most ``max_lookahead``)
-  and the most probable cell's neighbours of the next higher loop gain and the next heavier payload
-  (the truth may lie past its edge, and those predict a hotter sail),
+  (with ``neighbours``, also the most probable cell's neighbours of the next higher loop gain and the
+  next heavier payload: off by default since the estimator refines, where on selection seeds they
+  cost 0.016 of the exact-model MPC's score and prevented no overheating),
   each at an upper quantile of its absorptance (``z`` standard deviations of its ln A), its heating
   raised by the most beam power the telemetry showed above the cell's own prediction lately (a
   cell's centre is not the truth: a loop gain 1 % off changes the recycled light by several %). Before the
@@ -17,8 +18,9 @@ not on one nominal model:
   light times plus two intervals, once dark from now on and once at full power for this interval
   (as :class:`agents.controllers.mpc.MPC`). The absorbed power is linear in the power sent, so each
   future step's peak absorbed power is ``(1 - p) P_dark + p P_full`` (scaled from the cell's reference
-  absorptance to its quantile), and the command is the highest ``p`` that keeps every step of every
-  sail below the set point ``target x T_limit`` (the worst case over the plausible set);
+  absorptance to its quantile), and the command is the highest ``p`` that keeps every step it heats,
+  of every sail, below the set point ``target x T_limit`` (the worst case over the plausible set;
+  ``all_steps`` counts the steps it cannot reach too, the first version's rule);
 * **the cut-off** is a decision too: the cut-off tracks the Doppler threshold at the seen beta (the
   thermostats' tracker, ``margin``), and when even the dark look-ahead passes the set point at it
   (recycled light already in flight, or a component about to be shifted out of the sail's band,
