@@ -1,7 +1,7 @@
 """The robust MPC against its variants on the same launches, paired (issue 22: how its design was chosen).
 
     python benchmarks/robust_mpc_variants.py --task MDEP-Identify-v0 --seeds 1000-1099 \\
-        --variants first no_refine --out runs/robust_mpc_variants [--diagnose 10]
+        --blind --variants first refine1 refine1_nb --out runs/robust_mpc_variants [--diagnose 10]
 
 runs the shipped robust MPC (``robust_mpc.tuned``), each named variant of it (the same set point and
 cut-off margin, other settings as in :data:`VARIANTS`), the exact-model MPC (``mpc.ExactModelMPC``,
@@ -46,20 +46,24 @@ from mdep_env.core.constants import C_M_S
 from mdep_env.safe_io import write_json_atomic
 
 VARIANTS: dict[str, dict[str, Any]] = {
-    "first": {"all_steps": True, "escape_excess": 0.0, "misfit": float("inf"), "estimator": {"refine": 0}},
-    "refine1": {"estimator": {"refine": 1}},
-    "refine2": {"estimator": {"refine": 2}},
-    "payload20": {"estimator": {"cells": {"payload_ratio": 20}, "max_cells": 200}},
-    "fitbeta": {"estimator": {"fit_beta": True}},
-    "fitbeta_refine1": {"estimator": {"fit_beta": True, "refine": 1}},
+    "first": {"all_steps": True, "neighbours": True, "estimator": {"refine": 0}},
+    "no_refine": {"neighbours": True, "estimator": {"refine": 0}},
+    "refine1": {"neighbours": True, "estimator": {"refine": 1}},
+    "refine2": {"neighbours": True, "estimator": {"refine": 2}},
+    "payload20": {"neighbours": True, "estimator": {"refine": 0, "cells": {"payload_ratio": 20}, "max_cells": 200}},
+    "fitbeta": {"neighbours": True, "estimator": {"refine": 0, "fit_beta": True}},
+    "fitbeta_refine1": {"neighbours": True, "estimator": {"fit_beta": True, "refine": 1}},
     "refine1_nb": {"neighbours": False, "estimator": {"refine": 1}},
     "refine1_best": {"neighbours": False, "max_lookahead": 1, "estimator": {"refine": 1}},
-    "refine1_t099": {"target": 0.99, "estimator": {"refine": 1}},
-    "refine1_nb_t0985": {"target": 0.985, "neighbours": False, "estimator": {"refine": 1}},
+    "refine1_t099": {"target": 0.99, "neighbours": True, "estimator": {"refine": 1}},
 }
-"""Settings over the shipped ones. ``first``: the controller as first shipped (every step past the set
-point forces the power to 0, no refinement, no misfit guard); ``refineN``: the estimator subdivides
-its live cells up to N times."""
+"""Settings over the shipped ones (the shipped design since 2026-12-22: ``refine1_nb``). ``first``: the
+controller as first shipped (every step past the set point forces the power to 0, no refinement;
+its power comparison at the same range q is gone from the code, so this is that design with the
+power at the same emission time); ``refineN``: the estimator subdivides its live cells up to N
+times; ``_nb``: without the best cell's hotter neighbours; ``_best``: the best cell alone;
+``_tX``: set point X. The table in docs/benchmark.md was measured as the design moved: each row with
+the code of its time (the launch files are keyed by it)."""
 
 REFERENCE = "exact_model_mpc"
 BLIND = "blind_safe_exact_mpc"
