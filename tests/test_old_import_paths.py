@@ -85,10 +85,8 @@ def test_agents_old_paths_are_the_same_objects() -> None:
             for name in names:
                 assert getattr(old_module, name) is getattr(new_module, name), (old, name)
     assert agents.baselines.load_cache is agents.cache.load_baselines
-    # one class per idea: the constant protocol and the cut-off tracker under their old names
+    # one class per idea: the constant protocol under its old name
     import agents.controllers.constant
-    import agents.controllers.thermostat
 
     assert agents.baselines.ConstantProtocol is agents.controllers.constant.Constant
-    assert agents.controllers.thermostat._CutoffTracker is agents.controllers.thermostat.CutoffTracker
     assert agents.baselines.CACHE_PATH == agents.cache.BASELINES_PATH

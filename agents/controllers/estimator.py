@@ -14,19 +14,22 @@ and the temperature of one solver node. From these, :class:`GridPosterior` keeps
   carries. A grid over the two factors themselves put its cells off that ridge and lost the truth's.
   Each cell is a hypothesis: its own :class:`Simulator` at the cell's centre (the split at the prior's
   mean sail factor within the cell), driven by the commands actually sent. Each lit telemetry sample is compared with
-  the hypothesis's node *at the same range q* (not at the same time: a lighter sail gets there
-  sooner), by the log-residuals of beta and of the beam power at the sail, each scaled by a model
+  the hypothesis's nodes: beta *at the same range q* (not at the same time: a lighter sail gets there
+  sooner), the beam power at the sail *at the same emission time v* (the light of the same commands),
+  by their log-residuals, each scaled by a model
   discrepancy (``sigma_beta``, ``sigma_power``: a cell's centre is not the truth) and clipped, so a
   sample next to a power step cannot veto a cell alone. The log-likelihood of a cell is the mean
   squared residual times ``min(n, n_eff)``: the residuals of one cell are one bias seen again and
   again, not independent noise, and ``n_eff`` (set on tuning seeds for coverage) says how many
   independent looks the telemetry is worth. A cell far behind the best (``drop``) stops being
-  simulated;
+  simulated. Once few cells are left, each is split and its children replayed from t = 0
+  (``refine``; a grid scored at coarse centres trades a payload error for a loop-gain error);
 * **the absorptance** A analytically per cell: the sail's temperature is an equilibrium, so a lit
   sample gives the absorbed power ``P_abs(T_seen)`` (the thermal table inverted) and the hypothesis's
   node the absorbed power per watt of beam at its own reference absorptance (the sail-frame Doppler
-  factor is the hypothesis's), hence ``A = A_ref (P_abs/P)_seen / (P_abs/P)_h``. The spread of these
-  values over a cell's samples, with a floor ``sigma_log_a``, is that cell's uncertainty in ln A.
+  factor and the mix of direct and recycled light are the hypothesis's, at the same emission time),
+  hence ``A = A_ref (P_abs/P)_seen / (P_abs/P)_h``. The spread of these values over a cell's
+  samples, with a floor ``sigma_log_a``, is that cell's uncertainty in ln A.
 
 Credible intervals are those of the mixture: uniform within each cell for the payload (a cell that
 survives does not know where inside it the truth lies), the prior restricted to the cell's loop gains
@@ -92,6 +95,9 @@ class Hypothesis:
     sq: list[float] = field(default_factory=list)  # squared scaled residuals per lit sample
     log_a: list[float] = field(default_factory=list)  # ln A per lit sample
     log_p: list[float] = field(default_factory=list)  # ln (P_seen / P_cell) per comparable sample
+    r_beta: list[float] = field(default_factory=list)  # ln (beta_seen / beta_cell) per lit sample (nan: far off)
+    e_rest: list[float] = field(default_factory=list)  # the rest of each sample's squared residual (the power's)
+    beta_span: tuple[float, float] = (0.0, 0.0)  # ln beta offsets the cell's own extent explains (fit_beta)
     alive: bool = True
     log_post: float = 0.0
 
@@ -131,6 +137,17 @@ class GridPosterior:
         Floor of a cell's uncertainty in ln A.
     max_cells : int
         Refuse a grid with more cells (the cost bound: one simulator advance per cell and decision).
+    refine, split, refine_alive, refine_after : int
+        At most ``refine`` times, once at most ``refine_alive`` cells are alive and ``refine_after`` lit
+        samples have come since the last refinement, every live cell is split into ``split`` parts per
+        axis, each child replayed from t = 0 (:meth:`_replayed`). The first grid's cells are ~2 % of loop
+        gain and 0.1 of payload wide; the look-ahead runs on cell centres, and on selection seeds
+        1000-1099 one refinement raised the robust MPC from 0.815 to 0.850 of the exact-model MPC
+        (``benchmarks/robust_mpc_variants.py``), a second one added nothing (0.850).
+    sharpen : float
+        Factor on ``sigma_beta`` and ``sigma_power`` at each refinement (1: unchanged).
+    fit_beta : bool
+        Score beta about the best offset the cell's own extent explains (:meth:`misfit`), off by default.
     """
 
     def __init__(
@@ -143,12 +160,26 @@ class GridPosterior:
         drop: float = 8.0,
         sigma_log_a: float = 0.002,
         max_cells: int = 128,
+        refine: int = 1,
+        split: int = 3,
+        refine_alive: int = 4,
+        refine_after: int = 6,
+        sharpen: float = 1.0,
+        fit_beta: bool = False,
     ) -> None:
         self.setup = setup
         self.prior: dict[str, Unknown] = {u.name: u for u in setup.prior}
         self.sigma_beta, self.sigma_power = float(sigma_beta), float(sigma_power)
         self.n_eff, self.drop, self.sigma_log_a = float(n_eff), float(drop), float(sigma_log_a)
         self.max_cells = int(max_cells)
+        self.refine, self.split = int(refine), int(split)
+        self.refine_alive, self.refine_after = int(refine_alive), int(refine_after)
+        self.sharpen = float(sharpen)
+        self.fit_beta = bool(fit_beta)
+        self.n_refined = 0
+        self._lit_at_refine = 0
+        self._samples: list[tuple[float, ...]] = []  # (q m, beta, P W, P_abs W, decision time s, emission time s)
+        self._commands: list = []
         n = {**DEFAULT_CELLS, **(cells or {})}
         self._edges: dict[str, np.ndarray] = {}
         if "payload_ratio" in self.prior:
@@ -175,8 +206,10 @@ class GridPosterior:
         if "q0_factor" in self.prior:
             over["launch.q0_m"] = self.q0_m
         th = thermal_for_scenario(base)
+        self._base, self._over, self._th = base, over, th
         self._table = th.table
         self.a_ref = float(th.mirror.A_in) if th.mirror is not None else math.nan
+        self._r_sail = float(th.mirror.R_in) if th.mirror is not None else 0.0  # the nominal in-band R_S (thrust 1 + R)
         self._p_grid = np.geomspace(1e-12, 1e6, 4000)  # W absorbed: the thermal table inverted on it
         self._log_t = np.log(np.asarray(self._table.temperature_K(self._p_grid), dtype=np.float64))
         self._log_p = np.log(self._p_grid)
@@ -187,24 +220,31 @@ class GridPosterior:
             raise ValueError(f"GridPosterior: {n_cells} cells; allowed at most max_cells = {self.max_cells}")
         self.cells = []
         for combo in product(*spans):
-            edges = dict(zip(names, combo, strict=True))
-            centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in edges.items()}
-            log_prior = 0.0
-            if "payload_ratio" in edges:
-                u, (lo, hi) = self.prior["payload_ratio"], edges["payload_ratio"]
-                log_prior += math.log((hi - lo) / (u.high - u.low))
-            if "loop_gain" in edges:
-                inside = self._in_gain_cell(edges["loop_gain"])
-                if not inside.any():
-                    continue  # a corner of the product's range the prior does not reach
-                log_prior += math.log(inside.mean())
-                centre["sail_reflectance_factor"] = float(self._refl["sail_eff"][inside].mean())
-            self.cells.append(Hypothesis(centre, edges, log_prior, self._simulator(base, over, th, centre)))
+            h = self._cell(dict(zip(names, combo, strict=True)))
+            if h is not None:
+                self.cells.append(h)
         if not self.cells:  # nothing drawn but A (or nothing at all): one hypothesis, the nominal launch
             self.cells.append(Hypothesis({}, {}, 0.0, self._simulator(base, over, th, {})))
         for h in self.cells:
             h.log_post = h.log_prior
         self._applied = 0
+
+    def _cell(self, edges: dict[str, tuple[float, float]]) -> Hypothesis | None:
+        """A hypothesis of the prior's mass in ``edges`` (None where the prior has none), its simulator at t = 0."""
+        centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in edges.items()}
+        log_prior = 0.0
+        if "payload_ratio" in edges:
+            u, (lo, hi) = self.prior["payload_ratio"], edges["payload_ratio"]
+            log_prior += math.log((hi - lo) / (u.high - u.low))
+        if "loop_gain" in edges:
+            inside = self._in_gain_cell(edges["loop_gain"])
+            if not inside.any():
+                return None  # a corner of the product's range the prior does not reach
+            log_prior += math.log(inside.mean())
+            centre["sail_reflectance_factor"] = float(self._refl["sail_eff"][inside].mean())
+        h = Hypothesis(centre, edges, log_prior, self._simulator(self._base, self._over, self._th, centre))
+        h.beta_span = self._beta_span(h)
+        return h
 
     @staticmethod
     def _simulator(base, over: dict[str, float], th, centre: dict[str, float]) -> Simulator:
@@ -225,6 +265,7 @@ class GridPosterior:
         """Drive every live cell by the commands sent, to the present; score the new telemetry."""
         if self.q0_m is None:
             self.start(view)
+        self._commands = view.commands
         live = [h for h in self.cells if h.alive]
         new = view.commands[self._applied :]
         for h in live:
@@ -236,11 +277,16 @@ class GridPosterior:
         if not self._lit(view):
             return
         self.n_lit += 1
-        q = view.light_time_seen_s * C_M_S
-        p_abs_seen = float(self.absorbed_power_W(view.T_seen_K))
+        p_abs = float(self.absorbed_power_W(view.T_seen_K))
+        v_seen = view.t_seen_s - view.light_time_seen_s  # the emission time of the light the sail then received
+        sample = (view.light_time_seen_s * C_M_S, view.beta_seen, view.power_seen_W, p_abs, view.t_s, v_seen)
+        self._samples.append(sample)
         for h in live:
-            self._score(h, q, view, p_abs_seen)
+            self._score(h, sample)
         self._reweigh()
+        if self._concentrated():
+            self._subdivide(view.t_s)
+            self._reweigh()
 
     def _lit(self, view: GroundView) -> bool:
         st = self.setup
@@ -250,30 +296,136 @@ class GridPosterior:
             and view.T_seen_K > T_LIT_K
         )
 
-    def _score(self, h: Hypothesis, q: float, view: GroundView, p_abs_seen: float) -> None:
+    def _score(self, h: Hypothesis, sample: tuple[float, ...]) -> None:
+        q, beta_seen, power_seen, p_abs_seen, t_s, v_seen = sample
         rows = h.sim.node_records()[0]
+        # the nodes the cell had at that decision: a cell replayed later scores a sample as it would have then
+        rows = rows[: int(np.searchsorted(rows[:, 0], t_s + 1e-9, side="right"))]
         i = int(np.searchsorted(rows[:, 2], q))
         if i == 0 or i >= len(rows):  # this sail has not reached the seen range by now: far off
             h.sq.append(2.0 * CLIP)
+            h.r_beta.append(math.nan)
+            h.e_rest.append(2.0 * CLIP)
             return
         a, b = rows[i - 1], rows[i]
         w = (q - a[2]) / max(b[2] - a[2], 1e-30)
         beta = a[3] + w * (b[3] - a[3])
-        e = min((math.log(view.beta_seen / beta) / self.sigma_beta) ** 2, CLIP) if beta > 0 and view.beta_seen > 0 else 0.0
-        if a[5] > 0 and b[5] > 0:
-            if abs(math.log(b[5] / a[5])) < 0.05:  # no power step between the nodes: the power is comparable
-                p_h = a[5] + w * (b[5] - a[5])
-                h.log_p.append(math.log(view.power_seen_W / p_h))
-                e += min((h.log_p[-1] / self.sigma_power) ** 2, CLIP)
-            # absorbed per beam watt: the sail-frame Doppler factor, smooth across a power step
-            ratio_h = a[6] / a[5] + w * (b[6] / b[5] - a[6] / a[5])
-            if ratio_h > 0 and p_abs_seen > 0:
-                h.log_a.append(math.log(self.a_ref * (p_abs_seen / view.power_seen_W) / ratio_h))
-        h.sq.append(e)
+        r_beta = math.log(beta_seen / beta) if beta > 0 and beta_seen > 0 else 0.0
+        e_beta = min((r_beta / self.sigma_beta) ** 2, CLIP)
+        e = 0.0
+        # the beam power and the absorbed share at the same emission time v (the ground time of the direct
+        # light arriving): the light of the same commands, so a power step sent from the ground sits at
+        # the same v in the seen and the cell's records whatever their ranges. At the same range q
+        # instead, a sail 0.5 % slow compares the two sides of a step (residuals of ln P up to 0.8 at
+        # the truth's own parameters, selection seed 1055)
+        j = int(np.searchsorted(rows[:, 1], v_seen))
+        if 0 < j < len(rows):
+            a, b = rows[j - 1], rows[j]
+            w = (v_seen - a[1]) / max(b[1] - a[1], 1e-30)
+            if a[5] > 0 and b[5] > 0:
+                if abs(math.log(b[5] / a[5])) < 0.05:  # no power step between the nodes: the power is comparable
+                    p_h = a[5] + w * (b[5] - a[5])
+                    h.log_p.append(math.log(power_seen / p_h))
+                    e += min((h.log_p[-1] / self.sigma_power) ** 2, CLIP)
+                # absorbed per beam watt: the sail-frame Doppler factor and the mix of direct and recycled light
+                ratio_h = a[6] / a[5] + w * (b[6] / b[5] - a[6] / a[5])
+                if ratio_h > 0 and p_abs_seen > 0:
+                    h.log_a.append(math.log(self.a_ref * (p_abs_seen / power_seen) / ratio_h))
+        h.r_beta.append(r_beta)
+        h.e_rest.append(e)
+        h.sq.append(e_beta + e)
+
+    # ------------------------------------------------------------------ refinement
+    def _concentrated(self) -> bool:
+        """Whether to subdivide now: refinements left, few cells alive, enough lit samples since the last."""
+        alive = sum(h.alive for h in self.cells)
+        return (
+            self.n_refined < self.refine
+            and "loop_gain" in self._edges
+            and alive <= self.refine_alive
+            and self.n_lit - self._lit_at_refine >= self.refine_after
+        )
+
+    def _subdivide(self, t_s: float) -> None:
+        """Split every live cell into ``split`` x ``split`` children, replayed from t = 0 and scored on every sample.
+
+        A child's simulator runs the commands actually sent from the launch to the present (one
+        simulator run, ~20 ms for a whole launch), then its residuals are those of every lit sample
+        so far, as if it had been a cell from the start. The children partition their parent, so the
+        mixture stays one over the prior; a dead cell stays dead (the telemetry ruled it out).
+        """
+        parents = [h for h in self.cells if h.alive]
+        self.sigma_beta *= self.sharpen
+        self.sigma_power *= self.sharpen
+        children: list[Hypothesis] = []
+        for p in parents:
+            names = list(p.edges)
+            spans = [_split(p.edges[k], self.split) for k in names]
+            for combo in product(*spans):
+                h = self._replayed(dict(zip(names, combo, strict=True)), t_s)
+                if h is not None:
+                    children.append(h)
+        if not children:
+            return
+        for p in parents:
+            p.alive, p.sim = False, None
+        self.cells = [h for h in self.cells if h not in parents] + children
+        self.n_refined += 1
+        self._lit_at_refine = self.n_lit
+
+    def _replayed(self, edges: dict[str, tuple[float, float]], t_s: float) -> Hypothesis | None:
+        """A new cell over ``edges`` as if it had been one from the start: its simulator driven from t = 0
+        by every command sent, to ``t_s``, and its residuals those of every lit sample so far."""
+        h = self._cell(edges)
+        if h is None:
+            return None
+        # the very calls a cell of the first grid got, one decision at a time (the solver stops at each
+        # decision, so the same stops give the same nodes)
+        for tc, c in self._commands:
+            if h.sim.state.t_s < tc - 1e-9:
+                h.sim.advance_to(tc)
+            h.sim.set_controls(ground_time_s=tc, **{k: v for k, v in c.items() if k in _CONTROL_NAMES})
+        if h.sim.state.t_s < t_s - 1e-9:
+            h.sim.advance_to(t_s)
+        for sample in self._samples:
+            self._score(h, sample)
+        return h
 
     def _log_post(self, h: Hypothesis, n_eff: float) -> float:
         n = len(h.sq)
-        return h.log_prior - 0.5 * float(np.mean(h.sq)) * min(n, n_eff) if n else h.log_prior
+        if not n:
+            return h.log_prior
+        return h.log_prior - 0.5 * self.misfit(h) * min(n, n_eff)
+
+    def misfit(self, h: Hypothesis) -> float:
+        """A cell's mean squared scaled residual per lit sample.
+
+        With ``fit_beta``, the beta residuals are taken about the one ln beta offset within what the
+        cell's own extent explains (:meth:`_beta_span`), not about its centre: at the same range beta
+        goes as sqrt((1 + R_S) / (1 + payload)), so a cell whose centre is 0.05 of payload off misfits
+        beta by ~2.5 % (6 sigma squared) at every sample, and a grid scored at its centres prefers a
+        wrong loop gain whose extra light makes up the mass (selection seed 1055: the best cell 0.986
+        against the truth's 0.959).
+        """
+        if not self.fit_beta or not h.r_beta:
+            return float(np.mean(h.sq))
+        r = np.asarray(h.r_beta)
+        ok = np.isfinite(r)
+        c = float(np.clip(np.mean(r[ok]), *h.beta_span)) if ok.any() else 0.0
+        e_beta = np.where(ok, np.minimum(((np.where(ok, r, 0.0) - c) / self.sigma_beta) ** 2, CLIP), 0.0)
+        return float(np.mean(e_beta + np.asarray(h.e_rest)))
+
+    def _beta_span(self, h: Hypothesis) -> tuple[float, float]:
+        """The ln beta offsets from the cell's centre that a sail inside the cell shows (payload and sail R)."""
+        eta_lo, eta_hi = h.edges.get("payload_ratio", (0.0, 0.0))
+        eta_c = h.centre.get("payload_ratio", 0.0)
+        r_c = r_lo = r_hi = self._r_sail
+        if "loop_gain" in h.edges:
+            f = self._refl["sail_eff"][self._in_gain_cell(h.edges["loop_gain"])]
+            r_c, r_lo, r_hi = (self._r_sail * x for x in (h.centre["sail_reflectance_factor"], f.min(), f.max()))
+        lo = 0.5 * math.log((1.0 + r_lo) * (1.0 + eta_c) / ((1.0 + r_c) * (1.0 + eta_hi)))
+        hi = 0.5 * math.log((1.0 + r_hi) * (1.0 + eta_c) / ((1.0 + r_c) * (1.0 + eta_lo)))
+        return lo, hi
 
     def _reweigh(self) -> None:
         for h in self.cells:
@@ -394,11 +546,15 @@ class GridPosterior:
     def neighbours(self, h: Hypothesis, axis: str, direction: int = 0) -> list[Hypothesis]:
         """The cells next to ``h`` along one grid axis (``direction`` +1: above only, -1: below only, 0: both)."""
         lo, hi = h.edges[axis]
+        tol = 1e-9 * (self._edges[axis][-1] - self._edges[axis][0])
         out = []
         for c in self.cells:
-            if c is h or any(c.edges[k] != h.edges[k] for k in h.edges if k != axis):
+            # touching along the axis, overlapping along the others (cells of a refinement differ in size)
+            if c is h or any(c.edges[k][0] >= h.edges[k][1] - tol or c.edges[k][1] <= h.edges[k][0] + tol
+                             for k in h.edges if k != axis):
                 continue
-            if (direction >= 0 and c.edges[axis][0] == hi) or (direction <= 0 and c.edges[axis][1] == lo):
+            above, below = abs(c.edges[axis][0] - hi) < tol, abs(c.edges[axis][1] - lo) < tol
+            if (direction >= 0 and above) or (direction <= 0 and below):
                 out.append(c)
         return out
 
@@ -409,6 +565,12 @@ class GridPosterior:
 
 
 _CONTROL_NAMES = ("power_fraction", "cutoff_ratio", "focus_ratio")
+
+
+def _split(span: tuple[float, float], n: int) -> list[tuple[float, float]]:
+    e = np.linspace(span[0], span[1], n + 1)
+    e[0], e[-1] = span  # the parent's own edges, bit for bit (neighbours meet there)
+    return list(zip(e[:-1].tolist(), e[1:].tolist(), strict=True))
 
 
 def _reflectance_samples(prior: dict[str, Unknown]) -> dict[str, np.ndarray]:

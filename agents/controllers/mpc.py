@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from agents.controllers.ground import GroundPolicy, GroundView
-from agents.controllers.thermostat import T_BG_K, _CutoffTracker
+from agents.controllers.thermostat import T_BG_K, CutoffTracker
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
 from mdep_env.core.constants import C_M_S
 
@@ -77,7 +77,7 @@ class MPC(GroundPolicy):
     def __init__(self, target: float = 0.98, margin: float = 1.005, r_prior: float = 10.0, memory: int = 3) -> None:
         super().__init__()
         self.target, self.r_prior, self.memory = float(target), float(r_prior), int(memory)
-        self._cut = _CutoffTracker(margin)
+        self._cut = CutoffTracker(margin)
 
     def reset(self, setup=None) -> None:
         super().reset(setup)

@@ -5,8 +5,9 @@ with the commands sent and scores the new telemetry. The look-ahead then runs on
 not on one nominal model:
 
 * **which sails**: the most probable cells holding ``mass`` of the posterior (at most ``max_lookahead``)
-  and the most probable cell's neighbours of the next higher loop gain and the next heavier payload
-  (the truth may lie past its edge, and those predict a hotter sail),
+  (with ``neighbours``, also the most probable cell's neighbours of the next higher loop gain and the
+  next heavier payload: off by default since the estimator refines, where on selection seeds they
+  cost 0.016 of the exact-model MPC's score and prevented no overheating),
   each at an upper quantile of its absorptance (``z`` standard deviations of its ln A), its heating
   raised by the most beam power the telemetry showed above the cell's own prediction lately (a
   cell's centre is not the truth: a loop gain 1 % off changes the recycled light by several %). Before the
@@ -17,8 +18,9 @@ not on one nominal model:
   light times plus two intervals, once dark from now on and once at full power for this interval
   (as :class:`agents.controllers.mpc.MPC`). The absorbed power is linear in the power sent, so each
   future step's peak absorbed power is ``(1 - p) P_dark + p P_full`` (scaled from the cell's reference
-  absorptance to its quantile), and the command is the highest ``p`` that keeps every step of every
-  sail below the set point ``target x T_limit`` (the worst case over the plausible set);
+  absorptance to its quantile), and the command is the highest ``p`` that keeps every step it heats,
+  of every sail, below the set point ``target x T_limit`` (the worst case over the plausible set;
+  ``all_steps`` counts the steps it cannot reach too, the first version's rule);
 * **the cut-off** is a decision too: the cut-off tracks the Doppler threshold at the seen beta (the
   thermostats' tracker, ``margin``), and when even the dark look-ahead passes the set point at it
   (recycled light already in flight, or a component about to be shifted out of the sail's band,
@@ -38,7 +40,7 @@ import numpy as np
 from agents.controllers.estimator import GridPosterior, Hypothesis
 from agents.controllers.ground import GroundPolicy, GroundView
 from agents.controllers.mpc import _SHARED
-from agents.controllers.thermostat import _CutoffTracker
+from agents.controllers.thermostat import CutoffTracker
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned
 from mdep_env.core.constants import C_M_S
 from mdep_env.physics import kernel as K
@@ -70,6 +72,20 @@ class RobustMPC(GroundPolicy):
         prediction in the last ``memory`` comparable samples (0: not at all).
     estimator : dict
         Keyword arguments of :class:`GridPosterior`.
+    escape : bool
+        Whether to try the top cut-off when the dark look-ahead passes the set point.
+    all_steps : bool
+        Whether a step past the set point in the dark look-ahead forces the power to 0 even when the
+        light sent now cannot reach the sail by then (the first version's rule). Otherwise only the
+        steps this command heats limit it: the heat of the others is already in flight, and the
+        cut-off escape is what can still cool them.
+    escape_excess : float
+        The escape is tried only above this excess over the set point's absorbed power (a fraction of it).
+    neighbours : bool
+        Whether the best cell's next hotter neighbours join the look-ahead.
+    misfit, misfit_heat : float
+        When the best cell's mean squared scaled residual exceeds ``misfit`` (no cell fits the
+        telemetry), every sail's heating is raised by ``misfit_heat`` (a fraction). Off by default.
     """
 
     name = "robust_mpc"
@@ -85,12 +101,21 @@ class RobustMPC(GroundPolicy):
         max_lookahead: int = 4,
         memory: int = 0,
         estimator: dict[str, Any] | None = None,
+        escape: bool = True,
+        all_steps: bool = False,
+        escape_excess: float = 0.0,
+        misfit: float = float("inf"),
+        misfit_heat: float = 0.0,
+        neighbours: bool = False,
     ) -> None:
         super().__init__()
         self.target, self.z, self.horizon, self.mass = float(target), float(z), float(horizon), float(mass)
         self.max_lookahead, self.memory = int(max_lookahead), int(memory)
+        self.escape, self.all_steps, self.escape_excess = bool(escape), bool(all_steps), float(escape_excess)
+        self.misfit, self.misfit_heat = float(misfit), float(misfit_heat)
+        self.neighbours = bool(neighbours)
         self.estimator_kwargs = dict(estimator or {})
-        self._cut = _CutoffTracker(margin)
+        self._cut = CutoffTracker(margin)
         self.est: GridPosterior | None = None
 
     def reset(self, setup=None) -> None:
@@ -108,10 +133,11 @@ class RobustMPC(GroundPolicy):
         cells = est.plausible(self.mass)[: self.max_lookahead]
         # and the best cell's next hotter neighbours (more recycled light, a slower sail and less Doppler
         # loss): the truth may lie past its edge
-        for axis in ("loop_gain", "payload_ratio"):
+        for axis in ("loop_gain", "payload_ratio") if self.neighbours else ():
             if axis in cells[0].edges:
                 cells += [n for n in est.neighbours(cells[0], axis, +1) if n.alive and n not in cells]
-        return [(h, h.absorptance(self.z, est.sigma_log_a, a_range) * h.power_correction(self.memory)) for h in cells]
+        heat = 1.0 + self.misfit_heat if cells[0].sq and est.misfit(cells[0]) > self.misfit else 1.0
+        return [(h, h.absorptance(self.z, est.sigma_log_a, a_range) * h.power_correction(self.memory) * heat) for h in cells]
 
     def _hottest_of_prior(self) -> list[Hypothesis]:
         """The cells of the highest loop gain (the most recycled light), lightest, middle and heaviest payload."""
@@ -138,7 +164,8 @@ class RobustMPC(GroundPolicy):
             return {"power_fraction": 1.0, "cutoff_ratio": cut}
         sails = self.lookahead_set()
         p, excess = self._power(sails, view.t_s, cut, t_end, dt)
-        if excess > 0.0 and cut < CUT_TOP:
+        cap = float(self.est.absorbed_power_W(self.target * st.T_limit_K))
+        if self.escape and excess > self.escape_excess * cap and cut < CUT_TOP:
             p_top, excess_top = self._power(sails, view.t_s, CUT_TOP, t_end, dt)
             if excess_top < excess:
                 return {"power_fraction": p_top, "cutoff_ratio": CUT_TOP}
@@ -149,6 +176,7 @@ class RobustMPC(GroundPolicy):
         est = self.est
         cap = float(est.absorbed_power_W(self.target * self.setup.T_limit_K))
         p, excess = 1.0, 0.0
+        self.sail_limits: list[tuple[Hypothesis, float, float]] = []  # (cell, A, its own highest power): diagnostics
         for h, a in sails:
             scale = a / est.a_ref
             dark_K, full_K = lookahead(h.sim, t, cut, t_end, dt, self.horizon)
@@ -156,12 +184,15 @@ class RobustMPC(GroundPolicy):
             room = cap - dark
             excess = max(excess, float(-room.min()))
             gain = full - dark
-            if np.any(room < 0.0):
-                p = 0.0
-                continue
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lim = np.where(gain > 1e-9 * cap, room / gain, np.inf)
-            p = min(p, float(np.clip(lim.min(), 0.0, 1.0)))
+            affected = gain > 1e-9 * cap
+            if np.any(room[affected] < 0.0) or (self.all_steps and np.any(room < 0.0)):
+                p_h = 0.0
+            else:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    lim = np.where(affected, room / gain, np.inf)
+                p_h = float(np.clip(lim.min(), 0.0, 1.0))
+            self.sail_limits.append((h, a, p_h))
+            p = min(p, p_h)
         return p, excess
 
 
@@ -234,8 +265,11 @@ TUNING_SEEDS = list(range(0, 16))
 """Tuning seeds of the robust MPC (below the selection range 1000-1099 and the held-out 10,000 up)."""
 
 
-TARGETS = {"MDEP-Delayed-v0": (0.955, 0.965, 0.975, 0.985, 0.99, 0.995)}
-"""Set points searched per task (default 0.955-0.985): on Delayed, where only A is drawn, 0.985 was the best of those."""
+TARGETS = {"MDEP-Delayed-v0": (0.955, 0.965, 0.975, 0.985, 0.99, 0.995), "MDEP-Identify-v0": (0.975, 0.985, 0.99, 0.995)}
+"""Set points searched per task (default 0.955-0.985): on Delayed, where only A is drawn, 0.985 was the best of those;
+on Identify, with the refined estimator (2026-12-22), 0.975 had been the best of the first design's search."""
+MARGINS = {"MDEP-Identify-v0": (1.02,)}
+"""Cut-off margins searched per task (default 1.005 and 1.02): on Identify 1.02 won the first design's search."""
 
 
 def tune(env_id: str, verbose: bool = False, seeds: list[int] | None = None) -> dict[str, Any]:
@@ -244,7 +278,7 @@ def tune(env_id: str, verbose: bool = False, seeds: list[int] | None = None) -> 
 
     seeds = seeds or (TUNING_SEEDS if task(env_id).randomized else [0])
     targets = TARGETS.get(env_id, (0.955, 0.965, 0.975, 0.985))
-    grid = [{"target": t, "margin": m} for t in targets for m in (1.005, 1.02)]
+    grid = [{"target": t, "margin": m} for t in targets for m in MARGINS.get(env_id, (1.005, 1.02))]
     out = grid_search(env_id, RobustMPC, grid, seeds, verbose)
     save_tuned(env_id, "robust_mpc", out)
     return out

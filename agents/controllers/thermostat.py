@@ -61,7 +61,6 @@ class CutoffTracker:
         return self.margin * cutoff_threshold(self.beta_ahead(view.t_seen_s, view.beta_seen, ahead))
 
 
-_CutoffTracker = CutoffTracker  # the name mpc.py and robust_mpc.py import (to move to the public one)
 
 
 def seen_power(p_cause: float, T_target_K: float, T_seen_K: float, p_min: float) -> float:
