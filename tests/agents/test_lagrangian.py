@@ -297,3 +297,21 @@ def test_the_shipped_configs_parse_and_differ_only_in_the_input_and_start(name):
         },
     }
     assert differ <= allowed.get(name, set())
+
+
+def test_the_identify_config_is_the_delayed_one_on_identify():
+    """configs/ppo_lagrangian/identify_pid_overheat10.yaml runs the Delayed row's config unchanged on Identify."""
+    from pathlib import Path
+
+    import yaml
+
+    from agents.train_config import load_config
+
+    root = Path(__file__).resolve().parents[2] / "configs" / "ppo_lagrangian"
+    delayed = yaml.safe_load((root / "delayed_pid_overheat10.yaml").read_text())
+    identify = yaml.safe_load((root / "identify_pid_overheat10.yaml").read_text())
+    assert identify["MDEP-Identify-v0"] == delayed[TASK]
+    assert {**identify["agents"], "eval_env": TASK} == delayed["agents"]
+    assert identify["agents"]["eval_env"] == "MDEP-Identify-v0"
+    env_id, _, agent = load_config(root / "identify_pid_overheat10.yaml")
+    assert env_id == "MDEP-Identify-v0" and agent["algo"] == "ppo_lagrangian"
