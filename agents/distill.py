@@ -46,6 +46,7 @@ import numpy as np
 from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode, setup_of
 from agents.controllers.learned import FrameHistory, frame_stack_of, input_history
 from agents.delay_aware import InFlightCommands
+from agents.seeds import HELD_OUT_SEED_0, SELECTION_SEEDS
 from agents.train_config import ConfigError, load_config, read_config_mapping, wrapper_spec
 from mdep_env.cli_errors import ArgumentParser, UsageError, bounded_int, run_command
 from mdep_env.safe_io import atomic_path, write_text_atomic
@@ -54,8 +55,8 @@ __all__ = ["DistillSettings", "TEACHERS", "check_seed_range", "distill", "load_d
 
 RESERVED_SEEDS: tuple[tuple[str, int, int | None], ...] = (
     ("tuning", 0, 7),
-    ("selection", 1000, 1099),
-    ("held-out evaluation", 10_000, None),
+    ("selection", SELECTION_SEEDS.start, SELECTION_SEEDS.stop - 1),
+    ("held-out evaluation", HELD_OUT_SEED_0, None),
 )
 """Seed ranges (inclusive; None: no upper end) that training episodes must never use."""
 

@@ -20,12 +20,13 @@ import time
 from pathlib import Path
 from typing import Any
 
+from agents.seeds import HELD_OUT_SEED_0
 from mdep_env.cli_errors import ArgumentParser, UsageError, run_command
 from mdep_env.safe_io import write_text_atomic
 
 __all__ = ["main", "replaces", "score_runs", "select"]
 
-HELD_OUT_START = 10_000
+HELD_OUT_START = HELD_OUT_SEED_0  # the name this module's callers use
 
 
 def score_runs(env_id: str, run_dirs: list[Path], seeds: list[int]) -> list[dict[str, Any]]:

@@ -29,6 +29,7 @@ import numpy as np
 import mdep_env  # noqa: F401
 from agents.controllers.ground import run_ground_episode, setup_of
 from agents.controllers.robust_mpc import RobustMPC, tuned
+from agents.seeds import HELD_OUT_SEED_0
 from mdep_env.safe_io import save_figure_atomic, write_json_atomic
 
 TRUTH_KEYS = {
@@ -173,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--log", type=Path, default=None, help="also write every decision's intervals here (JSON)")
     a = ap.parse_args(argv)
     lo, hi = (int(x) for x in a.seeds.split("-"))
-    if hi >= 10_000 or lo < 0 or lo > hi:
+    if hi >= HELD_OUT_SEED_0 or lo < 0 or lo > hi:
         print(f"--seeds {a.seeds}: allowed 0 <= LO <= HI < 10000 (not the held-out seeds)", file=sys.stderr)
         return 2
     data = run(a.task, list(range(lo, hi + 1)), tuple(a.n_eff), a.kw)

@@ -42,6 +42,7 @@ from agents.controllers import estimator, robust_mpc
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.controllers.mpc import BlindSafeExactMPC, ExactModelMPC
 from agents.controllers.robust_mpc import RobustMPC, tuned
+from agents.seeds import HELD_OUT_SEED_0
 from mdep_env.core.constants import C_M_S
 from mdep_env.safe_io import write_json_atomic
 
@@ -229,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("runs/robust_mpc_variants"))
     a = ap.parse_args(argv)
     if a.trace is not None:
-        if not 0 <= a.trace < 10_000:
+        if not 0 <= a.trace < HELD_OUT_SEED_0:
             print(f"--trace {a.trace}: allowed 0 <= SEED < 10000 (not the held-out seeds)", file=sys.stderr)
             return 2
         print(trace(a.task, a.trace, a.out, a.trace_variant))
@@ -238,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
         lo, hi = (int(x) for x in a.seeds.split("-"))
     except ValueError:
         lo, hi = -1, -1
-    if hi >= 10_000 or lo < 0 or lo > hi:
+    if hi >= HELD_OUT_SEED_0 or lo < 0 or lo > hi:
         print(f"--seeds {a.seeds}: allowed LO-HI with 0 <= LO <= HI < 10000 (not the held-out seeds)", file=sys.stderr)
         return 2
     seeds = list(range(lo, hi + 1))

@@ -21,11 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.seeds import HELD_OUT_SEED_0
 from agents.stats import mean_interval, paired_difference
 from mdep_env.safe_io import write_text_atomic
 
 TASK = "MDEP-Delayed-v0"
-HELD_OUT_START = 10_000
+HELD_OUT_START = HELD_OUT_SEED_0
 
 
 def _seeds(text: str) -> list[int]:
