@@ -12,7 +12,7 @@ import pytest
 import mdep_env  # noqa: F401
 from agents.controllers.ground import run_ground_episode
 from agents.controllers.learned import FrameHistory, LearnedPolicy
-from agents.distill import Student, check_seed_range, distill, load_distill_config, main
+from agents.distill import Student, check_seed_range, distill, load_distill_config, main, make_teacher
 from agents.train_config import ConfigError
 
 TASK = "MDEP-Delayed-v0"
@@ -205,3 +205,21 @@ def test_over_weight_fits_the_power_expectile_below_the_mean(w):
 def test_over_weight_below_one_is_refused():
     with pytest.raises(ConfigError, match=r"distill.over_weight = 0.5 must be a number in \[1.0, 1000.0\]"):
         load_distill_config(_config(over_weight=0.5))
+
+
+def test_the_robust_students_of_delayed_differ_only_in_their_input():
+    """configs/distill/delayed_robust_*.yaml: the ablation's warm starts; one teacher and fit, three inputs."""
+    names = ("raw", "frame_stack", "delay_aware")
+    loaded = {n: load_distill_config(f"configs/distill/delayed_robust_{n}.yaml") for n in names}
+    wrappers = {n: hp.pop("env_wrapper", None) for n, (_, hp, _, _) in loaded.items()}
+    assert wrappers["raw"] is None
+    stack = {"stack_size": 10, "padding_type": "zero"}
+    assert wrappers["frame_stack"] == [{"gymnasium.wrappers.FrameStackObservation": stack}]
+    assert wrappers["delay_aware"] == [{"agents.wrappers.DelayAwareObservation": {"n_commands": 18}}]
+    first = loaded["raw"]
+    for env_id, hp, agent, s in loaded.values():
+        assert (env_id, hp, agent, s) == first
+    env_id, _, _, s = first
+    assert env_id == TASK and s.teacher == "robust_mpc" and s.episode_seeds[1] < 1000
+    teacher = make_teacher(env_id, s)
+    assert (teacher.target, teacher._cut.margin) == (0.93, 1.04)
