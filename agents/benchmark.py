@@ -38,6 +38,7 @@ import numpy as np
 
 from agents.benchmark_figures import draw_all
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
+from agents.controllers.shield import ShieldAlone
 from agents.seeds import HELD_OUT_SEED_0
 from agents.stats import iqm_interval, mean_interval, paired_difference
 from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, save_figure_atomic, write_text_atomic
@@ -63,6 +64,8 @@ def baselines(env_id: str) -> dict[str, Callable[[], GroundPolicy]]:
         from agents.controllers.open_loop import NominalOpenLoop
 
         out["open_loop"] = NominalOpenLoop
+    if env_id == "MDEP-Delayed-v0":
+        out["shield"] = ShieldAlone  # the ground shield alone (its margin chosen on Delayed's tuning seeds)
     out["robust_mpc"] = lambda: robust_mpc.tuned(env_id)  # the model-based row: identifies the sail
     out["nominal_mpc"] = lambda: mpc.tuned(env_id)  # the MPC on the nominal launch (the row `mpc` before issue 22)
 

@@ -89,13 +89,17 @@ def _wrapper_classes(wrappers: Sequence[Any]) -> list[type]:
 def batchable(env_id: str, env_kwargs: dict[str, Any] | None, wrap: Any) -> bool:
     """Whether :class:`MDEPBatchedVecEnv` takes the wrapper ``wrap`` (None: no wrapper) on this env.
 
-    It takes wrappers that keep the action space (a wrapper that maps a smaller action space onto
-    the env's, as the structured and residual ones do, needs a per-env vector env). Builds one env.
+    It takes wrappers that keep the action space and pass the action through (a wrapper that maps a
+    smaller action space onto the env's, as the structured and residual ones do, or that changes the
+    action it is given, marked ``changes_action = True`` as :class:`agents.wrappers.GroundShield` is,
+    needs a per-env vector env). Builds one env.
     """
     if env_id.split(":", 1)[-1] not in ENV_IDS:
         return False
     if wrap is None:
         return True
+    if any(getattr(cls, "changes_action", False) for cls in _wrapper_classes([wrap])):
+        return False
     env = MDEPEnv(**_env_kwargs(env_id, env_kwargs))
     return wrap(env).action_space == env.action_space
 

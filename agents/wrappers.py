@@ -1,5 +1,6 @@
 """The wrappers the agents learn in: action mappings (reproduced by :class:`agents.policy.PPOPolicy`), the
-training reward :class:`SafetyMarginReward` and the delay-aware input. A config names them by their dotted
+training reward :class:`SafetyMarginReward`, the delay-aware input and the ground-view shield
+:class:`GroundShield`. A config names them by their dotted
 path (``env_wrapper``); the paths they had before are read too (:data:`agents.train_config.MOVED_WRAPPERS`).
 """
 
@@ -8,13 +9,15 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from agents.controllers.ground import cutoff_threshold
+from agents.controllers.ground import cutoff_threshold, setup_of
+from agents.controllers.shield import ShieldCore
 from agents.controllers.thermostat import FeedbackHeuristic
 from agents.delay_aware import InFlightCommands
 from mdep_env.envs.layout import OBS_BETA, OBS_LIGHT_TIME
 
 __all__ = [
     "DelayAwareObservation",
+    "GroundShield",
     "ResidualFeedbackWrapper",
     "SafetyMarginReward",
     "StructuredActionWrapper",
@@ -216,3 +219,46 @@ class DelayAwareObservation(gym.Wrapper):
         self.history.sent(action)
         obs, reward, terminated, truncated, info = self.env.step(action)
         return self.history.push(obs), reward, terminated, truncated, info
+
+
+class GroundShield(gym.Wrapper):
+    """The ground-view shield (:class:`agents.controllers.shield.ShieldCore`) between the policy and the env.
+
+    Each action's power is cut to the shield's predicted-safe cap and its cut-off raised to the
+    tracking cut-off; the rest of the action is passed on unchanged. The shield reads the raw
+    observation and the actions it sent only (``info`` is passed on, never read; it adds
+    ``shield_power_cap``, ``shield_cutoff_floor`` and ``shield_shielded`` for logging), so it must be
+    the first ``env_wrapper`` (directly on the env): an input wrapper listed after it
+    (``FrameStackObservation``, ``DelayAwareObservation``) then sees the raw observation and records the
+    policy's requested actions. :class:`agents.controllers.learned.LearnedPolicy` applies the same
+    shield at run time. Keyword arguments: those of :class:`~agents.controllers.shield.ShieldCore`.
+    """
+
+    changes_action = True  # the batched vector env takes only wrappers that pass the action through
+
+    def __init__(self, env: gym.Env, **shield_kwargs) -> None:
+        super().__init__(env)
+        if env.observation_space != env.unwrapped.observation_space:
+            raise ValueError(
+                "GroundShield reads the raw observation: list it first in env_wrapper (before any input wrapper)"
+            )
+        self.core = ShieldCore(**shield_kwargs)
+        self._setup = None
+        self._obs = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        if self._setup is None:
+            self._setup = setup_of(self.env)  # the nominal design and the action mapping, no state
+        self.core.reset(self._setup)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        sent = self.core.project(self._obs, action)
+        obs, reward, terminated, truncated, info = self.env.step(sent)
+        self._obs = obs
+        info["shield_power_cap"] = self.core.last["power_cap"]
+        info["shield_cutoff_floor"] = self.core.last["cutoff_floor"]
+        info["shield_shielded"] = self.core.last["shielded"]
+        return obs, reward, terminated, truncated, info

@@ -26,6 +26,7 @@ import numpy as np
 from agents.algorithms import ALGORITHMS, algo_kwargs, algorithm
 from agents.artifacts import CHECKSUM_FILE, NormalizationStats, UnsafeFileError, load_model, verify_checksums
 from agents.controllers.ground import GroundPolicy, GroundView
+from agents.controllers.shield import ShieldCore, shield_of
 from agents.delay_aware import InFlightCommands, delay_aware_of
 from agents.literals import parse_kwargs
 from mdep_env.yaml_input import load_yaml_file
@@ -265,7 +266,9 @@ class LearnedPolicy(GroundPolicy):
     """A run folder of :mod:`agents.train` (model.zip, vecnormalize.npz, config.yaml) as a controller.
 
     It reads only ``view.obs`` (frames stacked as in training when the config stacks them)
-    and returns the raw env action. PPO, SAC or RecurrentPPO (:func:`run_algo`), loaded by
+    and returns the raw env action; a run trained behind :class:`agents.wrappers.GroundShield`
+    sends it through the same shield (:class:`agents.controllers.shield.ShieldCore`), and is named
+    ``shielded ...``. PPO, SAC or RecurrentPPO (:func:`run_algo`), loaded by
     :func:`load_run` (checksums first, nothing unpickled); a RecurrentPPO policy carries its LSTM
     state through the episode (:class:`SB3Actor`).
     """
@@ -279,11 +282,18 @@ class LearnedPolicy(GroundPolicy):
         self.actor = run.actor
         self.name = name or f"{self.algo}:{self.run_dir.name}"
         self.stack, _ = frame_stack_of(run.config)
+        kw = shield_of(run.config)
+        # a policy trained behind agents.wrappers.GroundShield sends only what the shield lets through
+        self.shield = ShieldCore(**kw) if kw is not None else None
+        if self.shield is not None:
+            self.name = name or f"shielded {self.name}"
 
     def reset(self, env=None) -> None:
         super().reset(env)
         self.actor.reset()
+        if self.shield is not None and self.setup is not None:
+            self.shield.reset(self.setup)
 
     def act(self, view: GroundView) -> np.ndarray:
-        a = self.actor.act(view.obs, deterministic=True)
-        return np.clip(a.astype(np.float32), -1.0, 1.0)
+        a = np.clip(self.actor.act(view.obs, deterministic=True).astype(np.float32), -1.0, 1.0)
+        return a if self.shield is None else self.shield.project(view.obs, a)

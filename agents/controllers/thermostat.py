@@ -203,11 +203,19 @@ class PredictiveThermostat(GroundPolicy):
         ps = [c[1]["power_fraction"] for c in view.commands]
         emit = times[:, None] - (2 * np.arange(w.size) + 1)[None, :] * lt
         idx = np.searchsorted(np.asarray(ts), emit, side="right") - 1
-        pv = np.where(idx >= 0, np.asarray(ps + [0.0])[np.maximum(idx, 0)] if ps else p0, p0)
+        pv = np.where(idx >= 0, np.asarray(ps + [0.0])[np.maximum(idx, 0)] if ps else p0, self._launch_light(emit, lt, p0))
         if extra is not None:
             t0, t1, p = extra
             pv = np.where(emit >= t0 - 1e-9, np.where(emit < t1, p, 0.0), pv)
         return pv @ w
+
+    def _launch_light(self, emit: np.ndarray, lt: float, p0: float) -> np.ndarray | float:
+        """The power of light emitted at ground times ``emit`` (s) before the first command: the launch power.
+
+        This model takes the launch light as on for ever (a full cavity at the launch power);
+        :class:`agents.controllers.shield.LaunchLightCavity` starts it one light time before t = 0.
+        """
+        return p0
 
     def controls(self, view: GroundView) -> dict[str, float]:
         st = self.setup
