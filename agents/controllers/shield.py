@@ -14,7 +14,7 @@ Per decision, :class:`ShieldCore` computes
     arrival of the light already sent plus this command, calibrated by the seen temperature), with
     the launch light started one light time before t = 0 (:class:`LaunchLightCavity`: the
     thermostat's model takes it as on for ever, a full cavity at the launch power, and so
-    under-calibrates the sail's heating by the echoes it never had);
+    calibrates the sail's heating on echoes that never came);
   - the thermostat law (:class:`Thermostat`: the power that caused the seen temperature scaled by
     ``(T_target / T_seen)^4``, a blind power until telemetry arrives, rises limited per step);
 
