@@ -1,13 +1,16 @@
 # A student distilled by DAgger (agents.distill) from the robust MPC (agents.controllers.robust_mpc, issue 22:
-# the benchmark's model-based row on MDEP-Delayed-v0, ground view only, no privilege at any time) on the delay-aware input (agents.wrappers.DelayAwareObservation: the observation plus the
-# commands still in flight and the ground clock).
+# the benchmark's model-based row on MDEP-Delayed-v0, ground view only, no privilege at any time) on the
+# delay-aware input (agents.wrappers.DelayAwareObservation: the observation plus the commands still in
+# flight and the ground clock).
 # One of three students that differ only in the input (raw / frame_stack / delay_aware), the warm starts
 # of issue 23's ablation (observation x safety x start). Network, normalisation and fit as
 # configs/distill/delayed_delay_aware.yaml. Teacher: the robust MPC's tuned settings
 # (agents/tuning_cache/MDEP-Delayed-v0.json, "robust_mpc") with the set point lowered to 0.93 and the
 # cut-off margin raised to 4 %, the safety margins the MPC students of Delayed use (docs/benchmark.md,
 # "Distilled students": the tuned 0.5 % cut-off margin gave 23/100 cut-off failures). Training launches
-# use seeds 100-999 only.
+# use seeds 100-999 only. Training seed 0 (2026-12-22, 177 s wall): on selection launches 1000-1019
+# 13/20 overheated, safe Delta v/c 0.0433, deterministic return mean -86.1 (cut-off failures, peaks to 2.9e5 K)
+# (python -m agents.selection --task MDEP-Delayed-v0 --runs <folder> --group delay_aware --seeds 1000-1019).
 #   python -m agents.distill --config configs/distill/delayed_robust_delay_aware.yaml --seed 0 \
 #       --out runs/student_of_robust_mpc_delayed_delay_aware_s0
 MDEP-Delayed-v0:
