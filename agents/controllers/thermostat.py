@@ -236,7 +236,9 @@ class PredictiveThermostat(GroundPolicy):
         p_allowed = ((self.target * st.T_limit_K) ** 4 - T_BG_K**4) / self._g
         # future arrivals of this command's light: direct and each echo, over one interval each
         t = view.t_s
-        arr = t + lt + np.concatenate([2 * k * lt + np.linspace(0.0, dt, 3) for k in range(min(self.bounces, 12))])
+        # (2 k lt) + [0, dt/2, dt] per bounce k, as one array (bit for bit the per-bounce linspace's values)
+        echoes = (2 * np.arange(min(self.bounces, 12)) * lt)[:, None] + np.array([0.0, 0.5 * dt, dt])[None, :]
+        arr = t + lt + echoes.reshape(-1)
         base = self._power(view, arr, lt, w, (t, t + dt, 0.0))
         unit = self._power(view, arr, lt, w, (t, t + dt, 1.0)) - base
         room = p_allowed - base
