@@ -20,7 +20,7 @@ import numpy as np
 import mdep_env  # noqa: F401
 from agents.controllers.estimator import GridPosterior
 from agents.controllers.ground import run_ground_episode, setup_of
-from agents.controllers.robust_mpc import RobustMPC, tuned
+from agents.controllers.robust_mpc import RobustMPC, tuned_settings
 
 
 class _Timed(RobustMPC):
@@ -54,11 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     lo, hi = (int(x) for x in a.seeds.split("-"))
     env = gym.make(a.task)
     setup = setup_of(env, a.task)
-    base = tuned(a.task)
+    settings = tuned_settings(a.task)
     est, tot, first = [], [], []
     for s in range(lo, hi + 1):
-        pol = _Timed(target=base.target, margin=base._cut.margin, z=base.z, horizon=base.horizon, mass=base.mass,
-                     max_lookahead=base.max_lookahead, memory=base.memory, estimator=base.estimator_kwargs)
+        pol = _Timed(**settings)  # every tuned setting (the neighbours too, when the tuning cache sets them)
         run_ground_episode(env, pol, s, a.task, setup)
         est += pol.t_est
         tot += pol.t_all

@@ -41,7 +41,7 @@ import mdep_env  # noqa: F401
 from agents.controllers import estimator, robust_mpc
 from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
 from agents.controllers.mpc import BlindSafeExactMPC, ExactModelMPC
-from agents.controllers.robust_mpc import RobustMPC, tuned
+from agents.controllers.robust_mpc import RobustMPC, tuned_settings
 from agents.seeds import HELD_OUT_SEED_0
 from mdep_env.core.constants import C_M_S
 from mdep_env.safe_io import write_json_atomic
@@ -57,14 +57,40 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "refine1_nb": {"neighbours": False, "estimator": {"refine": 1}},
     "refine1_best": {"neighbours": False, "max_lookahead": 1, "estimator": {"refine": 1}},
     "refine1_t099": {"target": 0.99, "neighbours": True, "estimator": {"refine": 1}},
+    # the revision after held-out launch 10063 overheated (2026-12-22, ident3): candidates and rule in docs/benchmark.md
+    "nb_t0965": {"target": 0.965, "neighbours": False, "estimator": {"refine": 1}},
+    "nb_t0955": {"target": 0.955, "neighbours": False, "estimator": {"refine": 1}},
+    "ngb_t0975": {"target": 0.975, "neighbours": True, "estimator": {"refine": 1}},
+    "ngb_t098": {"target": 0.98, "neighbours": True, "estimator": {"refine": 1}},
+    "nb_mem4": {"target": 0.975, "neighbours": False, "memory": 4, "estimator": {"refine": 1}},
+    # added after nb_t0965's two selection failures (both in the last step: light sent late, just before the end)
+    "nb_guard": {"target": 0.975, "neighbours": False, "end_guard_s": 5.0, "estimator": {"refine": 1}},
+    "ngb_guard": {"target": 0.975, "neighbours": True, "end_guard_s": 5.0, "estimator": {"refine": 1}},
+    "nb_t0965_guard": {"target": 0.965, "neighbours": False, "end_guard_s": 5.0, "estimator": {"refine": 1}},
+    # added after the shipped design's hottest selection launches (1031, 1042) were seen to peak at ~65 s
+    "ngb_early_guard": {"target": 0.975, "neighbours": True, "neighbours_until_refine": True, "end_guard_s": 5.0,
+                        "estimator": {"refine": 1}},
+    # added after seeing that the refinement waits for <= 4 live cells while the best cell's (up to 4) neighbours
+    # are never dropped: an interior best cell with its neighbours alive is 5 cells (selection launch 1049: never refined)
+    "nb_guard_ra5": {"target": 0.975, "neighbours": False, "end_guard_s": 5.0,
+                     "estimator": {"refine": 1, "refine_alive": 5}},
+    "ngb_early_guard_ra5": {"target": 0.975, "neighbours": True, "neighbours_until_refine": True, "end_guard_s": 5.0,
+                            "estimator": {"refine": 1, "refine_alive": 5}},
 }
-"""Settings over the shipped ones (the shipped design since 2026-12-22: ``refine1_nb``). ``first``: the
+PRE_REVISION: dict[str, Any] = {"neighbours": False, "neighbours_until_refine": False, "end_guard_s": 0.0,
+                                "estimator": {"refine_alive": 4}}
+"""What every variant starts from, over the tuned set point and margin: the design shipped before the revision of
+2026-12-22 (``refine1_nb``), which every variant above was defined and measured against. ``robust_mpc`` is the
+shipped design (:func:`agents.controllers.robust_mpc.tuned_settings`; since the revision ``ngb_early_guard_ra5``)."""
+"""Settings over the pre-revision design (:data:`PRE_REVISION`). ``first``: the
 controller as first shipped (every step past the set point forces the power to 0, no refinement;
 its power comparison at the same range q is gone from the code, so this is that design with the
 power at the same emission time); ``refineN``: the estimator subdivides its live cells up to N
-times; ``_nb``: without the best cell's hotter neighbours; ``_best``: the best cell alone;
-``_tX``: set point X. The table in docs/benchmark.md was measured as the design moved: each row with
-the code of its time (the launch files are keyed by it)."""
+times; ``_nb``: without the best cell's hotter neighbours (``ngb``: with them); ``_best``: the best cell alone;
+``_tX``: set point X; ``_guard``: the look-ahead 5 s past the episode's end; ``_early``: the neighbours only
+until the refinement; ``_ra5``: the refinement once at most 5 cells are alive; ``_mem4``: each cell's heating
+raised by the most beam power the sail showed above it in the last 4 samples. The tables in docs/benchmark.md
+were measured as the design moved: each row with the code of its time (the launch files are keyed by it)."""
 
 REFERENCE = "exact_model_mpc"
 BLIND = "blind_safe_exact_mpc"
@@ -74,17 +100,18 @@ def settings(name: str, env_id: str) -> dict[str, Any]:
     """The constructor's keyword arguments of a controller of this script."""
     if name in (REFERENCE, BLIND):
         return {"target": 0.995}  # the oracle's first exact-model candidate (agents.controllers.oracle.MPC_TARGETS)
-    base = tuned(env_id)
+    base = RobustMPC(**tuned_settings(env_id))
     kw: dict[str, Any] = {
         "target": base.target, "margin": base._cut.margin, "z": base.z, "horizon": base.horizon, "mass": base.mass,
         "max_lookahead": base.max_lookahead, "memory": base.memory, "escape": base.escape,
         "escape_excess": base.escape_excess, "misfit": base.misfit, "misfit_heat": base.misfit_heat,
         "all_steps": base.all_steps, "neighbours": base.neighbours, "estimator": dict(base.estimator_kwargs),
+        "end_guard_s": base.end_guard_s, "neighbours_until_refine": base.neighbours_until_refine,
     }
     if name != "robust_mpc":
-        over = VARIANTS[name]
-        kw.update({k: v for k, v in over.items() if k != "estimator"})
-        kw["estimator"].update(over.get("estimator", {}))
+        for over in (PRE_REVISION, VARIANTS[name]):
+            kw.update({k: v for k, v in over.items() if k != "estimator"})
+            kw["estimator"].update(over.get("estimator", {}))
     return kw
 
 

@@ -45,7 +45,7 @@ from agents.controllers.tuning import grid_search, load_tuned, save_tuned
 from mdep_env.core.constants import C_M_S
 from mdep_env.physics import kernel as K
 
-__all__ = ["RobustMPC", "tune", "tuned"]
+__all__ = ["DESIGN", "RobustMPC", "tune", "tuned", "tuned_settings"]
 
 CUT_TOP = 1.0  # the top of the env's cut-off range: M_DE reflects no recycled (redshifted) light
 
@@ -83,9 +83,21 @@ class RobustMPC(GroundPolicy):
         The escape is tried only above this excess over the set point's absorbed power (a fraction of it).
     neighbours : bool
         Whether the best cell's next hotter neighbours join the look-ahead.
+    neighbours_until_refine : bool
+        With ``neighbours``: only until the estimator has refined its grid (the first grid's cells are
+        wide, and the hottest selection launches of the design without neighbours peaked there, at
+        ~65 s; after the refinement the neighbours cost score and prevented no overheating).
     misfit, misfit_heat : float
         When the best cell's mean squared scaled residual exceeds ``misfit`` (no cell fits the
         telemetry), every sail's heating is raised by ``misfit_heat`` (a fraction). Off by default.
+    end_guard_s : float
+        The look-ahead runs this long (s) past the episode's end. Light sent late that a cell's model
+        lands just after the end is free there (no thrust counts, no heat), so the look-ahead lets it go
+        at full power; the true sail, whose range the cell knows only to its own error, may take it just
+        before the end, within one step and at the equilibrium temperature of full power (selection
+        launch 1055 at set point 0.965: full power sent at 480 s, light time 19.3 s, 1016 K in the last
+        step; 1110 K on launch 1049). 0: the look-ahead stops at the end (the design before 2026-12-22's
+        revision).
     """
 
     name = "robust_mpc"
@@ -107,6 +119,8 @@ class RobustMPC(GroundPolicy):
         misfit: float = float("inf"),
         misfit_heat: float = 0.0,
         neighbours: bool = False,
+        end_guard_s: float = 0.0,
+        neighbours_until_refine: bool = False,
     ) -> None:
         super().__init__()
         self.target, self.z, self.horizon, self.mass = float(target), float(z), float(horizon), float(mass)
@@ -114,6 +128,8 @@ class RobustMPC(GroundPolicy):
         self.escape, self.all_steps, self.escape_excess = bool(escape), bool(all_steps), float(escape_excess)
         self.misfit, self.misfit_heat = float(misfit), float(misfit_heat)
         self.neighbours = bool(neighbours)
+        self.end_guard_s = float(end_guard_s)
+        self.neighbours_until_refine = bool(neighbours_until_refine)
         self.estimator_kwargs = dict(estimator or {})
         self._cut = CutoffTracker(margin)
         self.est: GridPosterior | None = None
@@ -133,7 +149,8 @@ class RobustMPC(GroundPolicy):
         cells = est.plausible(self.mass)[: self.max_lookahead]
         # and the best cell's next hotter neighbours (more recycled light, a slower sail and less Doppler
         # loss): the truth may lie past its edge
-        for axis in ("loop_gain", "payload_ratio") if self.neighbours else ():
+        nb = self.neighbours and not (self.neighbours_until_refine and est.n_refined > 0)
+        for axis in ("loop_gain", "payload_ratio") if nb else ():
             if axis in cells[0].edges:
                 cells += [n for n in est.neighbours(cells[0], axis, +1) if n.alive and n not in cells]
         heat = 1.0 + self.misfit_heat if cells[0].sq and est.misfit(cells[0]) > self.misfit else 1.0
@@ -159,7 +176,7 @@ class RobustMPC(GroundPolicy):
             self.est = GridPosterior(st, **self.estimator_kwargs)
         self.est.update(view)
         cut = self._cut.cutoff(view, dt)
-        t_end = min(st.t_final_s, view.t_s + self.horizon * view.light_time_seen_s + 2.0 * dt)
+        t_end = min(st.t_final_s + self.end_guard_s, view.t_s + self.horizon * view.light_time_seen_s + 2.0 * dt)
         if st.T_limit_K is None or t_end <= view.t_s + 1e-9:
             return {"power_fraction": 1.0, "cutoff_ratio": cut}
         sails = self.lookahead_set()
@@ -272,18 +289,43 @@ MARGINS = {"MDEP-Identify-v0": (1.02,)}
 """Cut-off margins searched per task (default 1.005 and 1.02): on Identify 1.02 won the first design's search."""
 
 
+DESIGN: dict[str, dict[str, Any]] = {
+    "MDEP-Identify-v0": {
+        "neighbours": True, "neighbours_until_refine": True, "end_guard_s": 5.0, "estimator": {"refine_alive": 5},
+    },
+}
+"""Per-task settings chosen on the selection seeds 1000-1099, not tuned (``benchmarks/robust_mpc_variants.py``; the
+rule and the candidates in docs/benchmark.md). Identify, revised on 2026-12-22 after held-out launch 10063 of the
+earlier design overheated: the best cell's hotter neighbours in the look-ahead until the estimator refines, the
+look-ahead 5 s past the episode's end, the refinement once at most 5 cells are alive (the best cell and its four
+neighbours, which are never dropped). Each acts only where the task draws the payload and the mirrors, or at the
+episode's end, so the other tasks keep the constructor's defaults. :func:`tune` tunes the set point and the cut-off
+margin with these settings in every grid point."""
+
+
 def tune(env_id: str, verbose: bool = False, seeds: list[int] | None = None) -> dict[str, Any]:
     """Grid over the set point and the cut-off margin on the tuning seeds (the highest mean safe Delta v/c)."""
     from mdep_env.envs.tasks import task
 
     seeds = seeds or (TUNING_SEEDS if task(env_id).randomized else [0])
     targets = TARGETS.get(env_id, (0.955, 0.965, 0.975, 0.985))
-    grid = [{"target": t, "margin": m} for t in targets for m in MARGINS.get(env_id, (1.005, 1.02))]
+    design = DESIGN.get(env_id, {})
+    grid = [{"target": t, "margin": m, **design} for t in targets for m in MARGINS.get(env_id, (1.005, 1.02))]
     out = grid_search(env_id, RobustMPC, grid, seeds, verbose)
     save_tuned(env_id, "robust_mpc", out)
     return out
 
 
-def tuned(env_id: str) -> RobustMPC:
+def tuned_settings(env_id: str) -> dict[str, Any]:
+    """The shipped controller's keyword arguments: the tuning cache's best grid point (tuned first if missing)
+    with the task's :data:`DESIGN` on top (the shipped Identify set point and margin were tuned before the
+    2026-12-22 revision, and the selection seeds chose the revision at them)."""
     d = load_tuned(env_id).get("robust_mpc") or tune(env_id)
-    return RobustMPC(**{k: v for k, v in d["best"].items() if k != "safe_delta_v_mean"})
+    out = {k: v for k, v in d["best"].items() if k != "safe_delta_v_mean"}
+    design = DESIGN.get(env_id, {})
+    est = {**out.get("estimator", {}), **design.get("estimator", {})}
+    return {**out, **design, **({"estimator": est} if est else {})}
+
+
+def tuned(env_id: str) -> RobustMPC:
+    return RobustMPC(**tuned_settings(env_id))

@@ -299,3 +299,68 @@ def test_fit_beta_takes_beta_about_the_offset_the_cell_explains():
         h.r_beta, h.e_rest, h.sq = [x] * 5, [0.5] * 5, [min((x / sb) ** 2, 9.0) + 0.5] * 5
         assert fit.misfit(h) == pytest.approx(expect_fit + 0.5, rel=1e-9)
         assert plain.misfit(h) == pytest.approx(min((x / sb) ** 2, 9.0) + 0.5, rel=1e-9)
+
+
+def test_the_look_ahead_runs_past_the_episodes_end_by_the_guard(monkeypatch):
+    """With ``end_guard_s`` the look-ahead runs past the end, so a command whose light the model lands just
+    after the end (free there) is limited like any other; without it, that command goes at full power."""
+    from agents.controllers import robust_mpc
+    from agents.controllers.ground import decode
+
+    env_id = "MDEP-Identify-v0"
+    env = gym.make(env_id)
+    setup = setup_of(env, env_id)
+    obs, _ = env.reset(seed=0)
+    dt, t_final = setup.control_interval_s, setup.t_final_s
+    t = t_final - dt  # the last decision
+    seen: list[float] = []
+
+    def fake_lookahead(sim, t0, cut, t_end, dt_s, horizon):
+        seen.append(t_end)
+        ends = np.append(np.arange(t0 + dt_s, t_end - 1e-9, dt_s), t_end)
+        dark = np.full(ends.size, 900.0)
+        full = np.where(ends > t_final + 1e-9, 1100.0, dark)  # the full-power light lands after the end
+        return dark, full
+
+    monkeypatch.setattr(robust_mpc, "lookahead", fake_lookahead)
+    p = {}
+    for guard in (0.0, 5.0):
+        est = GridPosterior(setup)
+        est.start(decode(obs, setup, 0.0, 0, []))
+        est.update = lambda view: None  # the cells stay at t = 0: only the look-ahead's window is under test
+        pol = RobustMPC(target=0.975, end_guard_s=guard)
+        pol.reset(setup)
+        pol.est = est
+        view = decode(obs, setup, t, int(t / dt), [])
+        p[guard] = pol.controls(view)["power_fraction"]
+        assert seen[-1] == pytest.approx(min(t_final + guard, t + 2.0 * view.light_time_seen_s + 2.0 * dt))
+    assert p[0.0] == 1.0
+    assert 0.0 <= p[5.0] < 0.9
+
+
+def test_neighbours_join_the_look_ahead_only_until_the_refinement():
+    """``neighbours_until_refine``: the best cell's hotter neighbours join the look-ahead while the estimator has
+    not refined, and not after; plain ``neighbours`` keeps them either way. The other tasks keep the defaults."""
+    from agents.controllers import robust_mpc
+    from agents.controllers.ground import decode
+
+    env_id = "MDEP-Identify-v0"
+    env = gym.make(env_id)
+    setup = setup_of(env, env_id)
+    obs, _ = env.reset(seed=0)
+    est = GridPosterior(setup)
+    est.start(decode(obs, setup, 0.0, 0, []))
+    est.n_lit = 1  # as after a lit sample: the look-ahead takes the plausible cells, not the prior's hottest
+    sizes = {}
+    for until in (False, True):
+        for refined in (0, 1):
+            pol = RobustMPC(neighbours=True, neighbours_until_refine=until)
+            pol.reset(setup)
+            pol.est = est
+            est.n_refined = refined
+            sizes[until, refined] = len(pol.lookahead_set())
+    assert sizes[False, 0] == sizes[False, 1] == sizes[True, 0] > pol.max_lookahead
+    assert sizes[True, 1] == pol.max_lookahead
+    for other in ("MDEP-v0", "MDEP-Delayed-v0"):
+        kw = robust_mpc.tuned_settings(other)
+        assert not {"neighbours", "end_guard_s", "estimator"} & set(kw)
