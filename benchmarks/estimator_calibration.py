@@ -28,7 +28,7 @@ import numpy as np
 
 import mdep_env  # noqa: F401
 from agents.controllers.ground import run_ground_episode, setup_of
-from agents.controllers.robust_mpc import RobustMPC, tuned
+from agents.controllers.robust_mpc import RobustMPC, tuned_settings
 from agents.seeds import HELD_OUT_SEED_0
 from mdep_env.safe_io import save_figure_atomic, write_json_atomic
 
@@ -73,12 +73,12 @@ def truth_of(params: dict, setup) -> dict[str, float]:
 def run(task: str, seeds: list[int], n_effs: tuple[float, ...], kw: dict | None = None) -> dict:
     env = gym.make(task)
     setup = setup_of(env, task)
-    base = RobustMPC(**kw) if kw is not None else tuned(task)
+    settings = kw if kw is not None else tuned_settings(task)  # every setting of the shipped design
+    base = RobustMPC(**settings)
     rows = []
     t0 = time.process_time()
     for s in seeds:
-        pol = Recording(target=base.target, margin=base._cut.margin, z=base.z, horizon=base.horizon,
-                        mass=base.mass, max_lookahead=base.max_lookahead, estimator=base.estimator_kwargs)
+        pol = Recording(**settings)
         pol.n_effs = n_effs
         rec = run_ground_episode(env, pol, s, task, setup)
         truth = truth_of(rec.parameters, setup)
