@@ -27,7 +27,9 @@ not on one nominal model:
   which heats it within one step) the look-ahead is run again with the cut-off at its top (1: M_DE
   returns nothing), and that cut-off is sent if it predicts a cooler sail.
 
-The set point and the cut-off margin are tuned on tuning seeds only (:func:`tune`).
+The set point and the cut-off margin are tuned on tuning seeds only (:func:`tune`); the rest of a task's
+design, where it departs from the defaults, was chosen on the selection seeds (:data:`DESIGN`; Identify:
+the neighbours until the refinement, the look-ahead past the episode's end, the refinement at 5 live cells).
 """
 
 from __future__ import annotations
