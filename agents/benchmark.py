@@ -331,7 +331,7 @@ def evaluate_task(
             **_labels(pol),
             **_summary(rows, oracle),
             "cpu_s_per_decision": cpu_step,
-            "path": str(SHIPPED[env_id]),
+            "path": SHIPPED[env_id].relative_to(POLICY_DIR.parents[1]).as_posix(),  # not this machine's checkout
         }
     env.close()
     evaluated_groups = set(_training_runs(runs_dir, env_id))

@@ -43,8 +43,10 @@ from typing import Any
 
 import numpy as np
 
+from agents.controllers import mpc, robust_mpc, thermostat
 from agents.controllers.ground import GroundPolicy, GroundView, run_ground_episode, setup_of
 from agents.controllers.learned import FrameHistory, frame_stack_of, input_history
+from agents.controllers.tuning import load_tuned
 from agents.delay_aware import InFlightCommands
 from agents.seeds import HELD_OUT_SEED_0, SELECTION_SEEDS
 from agents.train_config import ConfigError, load_config, read_config_mapping, wrapper_spec
@@ -170,14 +172,11 @@ def load_distill_config(path: str | Path | dict[str, Any]) -> tuple[str, dict[st
 
 
 def make_teacher(env_id: str, s: DistillSettings) -> GroundPolicy:
-    """The teacher: a tuned baseline of the task with ``teacher_kwargs`` on top."""
-    from agents.controllers import mpc, robust_mpc, thermostat
-    from agents.controllers.tuning import load_tuned
-
+    """The teacher: a tuned baseline of the task with ``teacher_kwargs`` on top (the robust MPC: its shipped
+    settings, the task's design revision included, :func:`agents.controllers.robust_mpc.tuned_settings`)."""
     kw = dict(s.teacher_kwargs)
     if s.teacher == "robust_mpc":
-        tuned = load_tuned(env_id).get("robust_mpc") or robust_mpc.tune(env_id)
-        best = {k: v for k, v in tuned["best"].items() if k != "safe_delta_v_mean"}
+        best = robust_mpc.tuned_settings(env_id)
         try:
             return robust_mpc.RobustMPC(**{**best, **kw})
         except (TypeError, ValueError) as exc:
