@@ -280,7 +280,7 @@ def evaluate_task(
 
     # learned policies: every training run, then across seeds
     for group, dirs in _training_runs(runs_dir, env_id).items():
-        per_run, per_ep, walls, steps = [], [], [], []
+        per_run, walls, steps = [], [], []
         for d in dirs:
             loaded = LearnedPolicy(d)  # loaded once: reset() clears its per-episode state
             rows, cpu_step, pol = _episodes(env, lambda p=loaded: p, seeds, env_id, setup)
@@ -296,10 +296,8 @@ def evaluate_task(
                 "learning_curve": _learning_curve(d),
             }
             per_run.append(s["safe_score_mean"])
-            per_ep.append(s["safe_scores"])
             walls.append(meta.get("wall_time_s"))
             steps.append(meta.get("timesteps"))
-        ep_mean = np.mean(np.array(per_ep), axis=0)
         agg = {
             "privileged": False,
             "learned": True,
@@ -315,12 +313,6 @@ def evaluate_task(
             "train_wall_s": walls,
             "train_steps": steps,
         }
-        if best_free is not None:
-            diff, wins = paired_difference(ep_mean, np.array(res[best_free]["safe_scores"]))
-            agg[f"paired_vs_{best_free}"] = {**diff.as_dict(), "win_fraction": wins}
-        if best_any is not None and best_any != best_free:
-            diff, wins = paired_difference(ep_mean, np.array(res[best_any]["safe_scores"]))
-            agg[f"paired_vs_{best_any}"] = {**diff.as_dict(), "win_fraction": wins}
         res[group] = agg
         if verbose:
             print(env_id, group, {k: agg[k] for k in ("safe_score_mean", "violations", "training_seeds")}, flush=True)
@@ -338,8 +330,30 @@ def evaluate_task(
     for k, v in (keep or {}).items():
         if k not in res and k != "_meta" and v.get("learned") and k.split("/")[0] not in evaluated_groups:
             res[k] = v
+    _pair_groups(res, [b for b in (best_free, best_any) if b is not None])
     res["_meta"] = {**res_meta, "seeds": [seeds[0], seeds[-1]], "oracle_delta_v": [oracle[s] for s in seeds]}
     return res
+
+
+def _pair_groups(res: dict[str, Any], against: list[str]) -> None:
+    """Every learned group's paired differences against this task's best baselines, kept groups included.
+
+    The per-launch mean over a group's training runs against each baseline's per-launch safe scores
+    (:func:`agents.stats.paired_difference`); a kept group's pairing against a baseline that is no longer
+    the best is dropped, so the table never pairs rows against different baselines.
+    """
+    for group, agg in res.items():
+        if not (agg.get("learned") and agg.get("aggregate")):
+            continue
+        runs = [v for k, v in res.items() if k.startswith(f"{group}/") and v.get("aggregate") is False]
+        for k in [k for k in agg if k.startswith("paired_vs_")]:
+            del agg[k]
+        if not runs or any("safe_scores" not in v for v in runs):
+            continue
+        ep_mean = np.mean(np.array([v["safe_scores"] for v in runs]), axis=0)
+        for base in dict.fromkeys(against):
+            diff, wins = paired_difference(ep_mean, np.array(res[base]["safe_scores"]))
+            agg[f"paired_vs_{base}"] = {**diff.as_dict(), "win_fraction": wins}
 
 
 def _fmt_iv(d: dict[str, float] | None) -> str:

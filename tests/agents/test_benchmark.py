@@ -232,3 +232,36 @@ def test_benchmark_keep_carries_rows_not_evaluated(tmp_path, monkeypatch, capsys
         assert e.value.code == 2
     err = capsys.readouterr().err
     assert "--keep needs --update" in err and "holds MDEP-v0 for seeds [10000, 10000]" in err
+
+
+def test_benchmark_keep_pairs_kept_groups_against_the_new_best(tmp_path, monkeypatch):
+    """A kept learned group is re-paired when a new best baseline joins; a pairing against the old best goes."""
+    from agents import benchmark
+    from agents.controllers import oracle
+    from agents.controllers.constant import Constant
+
+    monkeypatch.setattr(oracle, "CACHE_DIR", tmp_path / "cache")
+    (tmp_path / "cache").mkdir()
+    (tmp_path / "cache" / "MDEP-v0.json").write_text(
+        json.dumps({"10000": {"delta_v_over_c": 0.0531, "evals": 1, "cpu_s": 0.0}})
+    )
+    write_checksums(tmp_path / "cache")
+    monkeypatch.setattr(benchmark, "baselines", lambda env_id: {"half": lambda: Constant(0.5, 1.0)})
+    out = tmp_path / "out"
+    base = ["--tasks", "MDEP-v0", "--episodes", "1", "--out", str(out), "--runs", str(tmp_path / "none")]
+    assert benchmark.main(base) == 0
+    res = json.loads((out / "results.json").read_text())
+    task = res["MDEP-v0"]
+    row = {"privileged": False, "learned": True, "model_based": False, "delta_v_mean": 0.01, "violations": 0,
+           "safe_score_mean": 0.1, "safe_scores": [0.1], "episodes": 1}
+    task["grp"] = {**row, "aggregate": True, "paired_vs_half": {"point": 0.0}}
+    task["grp/grp_s0"] = {**row, "aggregate": False}
+    task["strong"] = {"privileged": False, "learned": False, "model_based": False, "delta_v_mean": 0.05,
+                      "violations": 0, "safe_score_mean": 0.99, "safe_scores": [0.99], "episodes": 1}
+    (out / "results.json").write_text(json.dumps(res))
+
+    assert benchmark.main([*base, "--policies", "half", "--update", "--keep"]) == 0
+    again = json.loads((out / "results.json").read_text())["MDEP-v0"]
+    assert again["_meta"]["best_model_free_baseline"] == "strong"
+    assert "paired_vs_half" not in again["grp"]
+    assert again["grp"]["paired_vs_strong"]["point"] == pytest.approx(0.1 - 0.99)
