@@ -16,8 +16,15 @@ import pytest
 from mdep_env.core.mirrors import KIND_BAND, KIND_CONSTANT
 from mdep_env.physics import kernel as K
 from mdep_env.physics.kernel import limits, step, store
+from mdep_env.physics.kernel.layout import python_entry
 
 NCAP = 6
+
+# pieces only compiled code calls (no Python entry in the kernel): Python-callable copies of the same source
+ground_edge_stop = python_entry(limits.ground_edge_stop)
+step_limits = python_entry(limits.step_limits)
+band_crossing = python_entry(step.band_crossing)
+locate_crossing = python_entry(step.locate_crossing)
 
 
 def _hist(npc: int):
@@ -88,12 +95,12 @@ def test_ground_edge_stop_bisects_a_component_onto_the_cut_off():
     pc_W[0, 0] = w0 - slope * pc_g[0]
     ctrl = np.array([[0.0], [1.0], [scut], [1.0]])
     g_cross = (w0 - edge * scut) / slope
-    h, stop, stop_g, edge_j = limits.ground_edge_stop(0.1, 0.9, 0, 0.0, 2, 0, ctrl, _mirrors(edge), hist, 1,
+    h, stop, stop_g, edge_j = ground_edge_stop(0.1, 0.9, 0, 0.0, 2, 0, ctrl, _mirrors(edge), hist, 1,
                                                       np.zeros(1, np.int64))
     assert (stop, edge_j) == (3, 1)
     assert stop_g == pytest.approx(g_cross, rel=1e-14) and h == stop_g - 0.1
     # a step that ends before the crossing is left alone
-    assert limits.ground_edge_stop(0.1, 0.5, 0, 0.0, 2, 0, ctrl, _mirrors(edge), hist, 1,
+    assert ground_edge_stop(0.1, 0.5, 0, 0.0, 2, 0, ctrl, _mirrors(edge), hist, 1,
                                    np.zeros(1, np.int64)) == (0.5, 0, 0.0, -1)
 
 
@@ -109,10 +116,10 @@ def test_step_limits_stop_on_the_first_event():
     ctrl = np.array([[0.0, 2.0], [1.0, 0.5], [0.5, 0.5], [1.0, 1.0]])
     args = (y, st, 1, 0, par, ctrl, 2, _mirrors(), hist, fronts, 1, np.zeros(1, np.int64), np.zeros(NCAP, np.int64),
             0, False)
-    assert limits.step_limits(0.5, *args) == (1.5, False, 2, 2.0, -1)  # the control change at 2.0
-    assert limits.step_limits(2.0, *args[:2], 1, 1, *args[4:]) == (1.0, False, 1, 3.0, -1)  # the front at 3.0
+    assert step_limits(0.5, *args) == (1.5, False, 2, 2.0, -1)  # the control change at 2.0
+    assert step_limits(2.0, *args[:2], 1, 1, *args[4:]) == (1.0, False, 1, 3.0, -1)  # the front at 3.0
     st[K.S_FRHEAD] = 2  # no front left
-    assert limits.step_limits(2.0, *args[:2], 1, 1, *args[4:]) == (20.0, False, 0, 0.0, -1)  # max_step
+    assert step_limits(2.0, *args[:2], 1, 1, *args[4:]) == (20.0, False, 0, 0.0, -1)  # max_step
 
 
 def test_fronts_stay_sorted_merge_near_duplicates_and_compact():
@@ -179,9 +186,9 @@ def test_band_crossing_is_bisected_on_the_dense_output():
     smp[4, 3, 0] = math.sqrt((1.0 - 0.2) / 1.2)  # below the band at the end
     bst[0] = K.in_band(1.0, sp)
     samples[3][3] = 1
-    cross, at_end = step.band_crossing(samples, 1, sp)
+    cross, at_end = band_crossing(samples, 1, sp)
     assert (cross, at_end) == (0, -1)
-    frac = step.locate_crossing(0.0, h, 0, bst[0], y, par, sp, _hist(1), 0, np.zeros(1, np.int64), ks, work)
+    frac = locate_crossing(0.0, h, 0, bst[0], y, par, sp, _hist(1), 0, np.zeros(1, np.int64), ks, work)
     d = lo * lo
     assert frac == pytest.approx((1.0 - d) / (1.0 + d) / dbeta, rel=1e-12)
 

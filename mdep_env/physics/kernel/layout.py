@@ -6,6 +6,9 @@ env); the indices below are the one place their layout is written down.
 
 from __future__ import annotations
 
+from typing import Any
+
+import numba
 import numpy as np
 
 # State vector y ----------------------------------------------------------
@@ -100,11 +103,29 @@ YES, NO = np.bool_(True), np.bool_(False)
 SLOT_START, SLOT_INNER, SLOT_END, SLOT_MID = np.int64(0), np.int64(1), np.int64(3), np.int64(4)
 NO_BAND = np.int64(0)  # nbst = 0: no frozen band statuses
 
-PIECE = {"cache": True, "nogil": True, "_nrt": False}
+COMPILED_ONLY = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+"""numba options of a function only compiled code calls: no Python entry. numba otherwise builds, lowers,
+optimises and compiles a CPython wrapper (unboxing every argument: for ~20 arrays, some in tuples, a
+large function) and a C wrapper for each compiled function; for the kernel's pieces that was ~20 % of a
+cold first run's compile (``benchmarks/bench_first_run.py``). Such a function cannot be called from
+Python: called from Python it crashes the interpreter (numba gives it no entry to check the call), so
+a test calls :func:`python_entry` of it."""
+
+
+def python_entry(piece: Any) -> Any:
+    """A copy of a :data:`COMPILED_ONLY` kernel function that Python can call, for tests: the same source,
+    compiled (on its first call, not cached: numba's cache keys ignore the wrapper options) with the
+    CPython entry the kernel's own copy lacks."""
+    drop = {"no_cpython_wrapper", "no_cfunc_wrapper", "cache", "nopython"}
+    return numba.njit(**{k: v for k, v in piece.targetoptions.items() if k not in drop})(piece.py_func)
+
+PIECE = {"cache": True, "nogil": True, "_nrt": False, **COMPILED_ONLY}
 """numba options of the stepper's pieces that do real work (they call the right-hand side or scan the
-history): compiled once each and called. They allocate nothing, so they run without reference counting
-(of their ~20 array arguments each); the scratch is allocated once per call by ``step.advance``."""
-SMALL_PIECE = {**PIECE, "inline": "always"}
+history): compiled once each and called, from compiled code only. They allocate nothing, so they run
+without reference counting (of their ~20 array arguments each); the scratch is allocated once per call by
+``step.advance``."""
+SMALL_PIECE = {"cache": True, "nogil": True, "_nrt": False, "inline": "always"}
 """numba options of the small pieces, inlined where they are called: a call passes every array of its
 bundles (~10 machine words an array), which for a piece of a few lines costs more than its work
-(all pieces called: 0.92x the unsplit kernel's speed; ``benchmarks/bench_env.py --only compare``)."""
+(all pieces called: 0.92x the unsplit kernel's speed; ``benchmarks/bench_env.py --only compare``).
+(Inlined, they are never compiled on their own in the kernel; they keep their Python entry for the tests.)"""

@@ -17,6 +17,7 @@ from mdep_env.core.mirrors import mirror_ra
 from mdep_env.physics.diffraction import f_down, f_up
 from mdep_env.physics.kernel.history import control_index, find_piece, lagrange4
 from mdep_env.physics.kernel.layout import (
+    COMPILED_ONLY,
     EPS_SIDE,
     I_ABS,
     I_ARR,
@@ -42,7 +43,7 @@ from mdep_env.physics.kernel.layout import (
 )
 
 
-@numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its array arguments
+@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)  # allocates nothing: no reference counting of its array arguments
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
@@ -198,7 +199,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     return ncomp
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **COMPILED_ONLY)
 def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, tol):
     """True if light of lab frequencies ``w1`` and ``w2`` (rad/s, on its way to M_DE) is treated alike.
 
@@ -224,7 +225,7 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab,
     return abs(f_down(mode, q, D * w1, ds, dde, phi) - f_down(mode, q, D * w2, ds, dde, phi)) <= tol
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def in_band(w, p):
     """1 if ``w`` lies in the band [p[0], p[1]) of a band mirror."""
     return 1 if (p[0] <= w and (w < p[1] or p[1] == math.inf)) else 0
