@@ -8,14 +8,19 @@
 
 Each measurement is a fresh ``python -c`` process with ``PYTHONPATH`` set to its tree and
 ``NUMBA_CACHE_DIR`` an empty folder (a temporary one, or a new ``ncache_<n>`` under ``--cache-root``;
-so nothing compiled before is found, in either tree): the wall time of ``import mdep_env;
-gym.make(id)`` (cold), then of the same in a second process on that cache (warm).
+so nothing compiled before is found, in either tree): the wall time and the process's CPU time
+(user + sys, ``resource.getrusage``) of ``import mdep_env; gym.make(id)`` (cold), then of the same in
+a second process on that cache (warm). numba compiles on one thread, so on a shared machine the CPU
+time is the measure of the compile (it is close to the wall time on a quiet one); the wall time there
+also holds the waits for the other jobs.
 The lines the cold process printed to stderr are shown (this
 tree prints one while it compiles). Rounds alternate the order of the trees; printed: the
 cold and warm times of each and the ratio of this tree's cold make to the other's. The machine's
 load average is printed: compile time is CPU time, so concurrent jobs stretch both trees alike.
-``--profile`` prints numba's compile time of each function of a cold make in this tree (numba's
-event API), largest first.
+``--profile`` prints, for a cold make in this tree (then ``reset`` and one step; with ``--batched``
+also ``gym.make_vec(id, num_envs=4)``, its reset and a step), the thread CPU time numba spent on each
+function, exclusive of the functions it compiled inside (numba's event API: compile and pass events),
+largest first, the passes' totals, and the functions compiled more than once.
 """
 
 from __future__ import annotations
@@ -33,35 +38,67 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parents[1]
 
 _MAKE = """
-import json, sys, time
-t0 = time.perf_counter()
+import json, resource, sys, time
+def cpu():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+t0, c0 = time.perf_counter(), cpu()
 import gymnasium as gym
 import mdep_env
 env = gym.make(sys.argv[1])
-print(json.dumps({"make_s": time.perf_counter() - t0, "module": mdep_env.__file__}))
+print(json.dumps({"make_s": time.perf_counter() - t0, "cpu_s": cpu() - c0, "module": mdep_env.__file__}))
 """
 
 _PROFILE = """
-import sys, time
+import resource, sys, time
+from collections import defaultdict
 from numba.core import event as ev
-rec = ev.RecordingListener()
-ev.register("numba:compile", rec)
-t0 = time.perf_counter()
+BUF = []
+class Rec(ev.Listener):
+    def on_start(self, event): BUF.append((time.thread_time(), event))
+    def on_end(self, event): BUF.append((time.thread_time(), event))
+for kind in ("numba:compile", "numba:run_pass"):
+    ev.register(kind, Rec())
+def cpu():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 import gymnasium as gym
 import mdep_env
-env = gym.make(sys.argv[1])
-print(f"gym.make {time.perf_counter() - t0:.1f} s")
-starts, out = {}, []
-for ts, e in rec.buffer:
-    d = e.data["dispatcher"].py_func
-    key = (f"{d.__module__}.{d.__name__}", str(e.data.get("args")))
-    if e.is_start:
-        starts.setdefault(key, []).append(ts)
-    else:
-        out.append((ts - starts[key].pop(), key))
-for t, (name, args) in sorted(out, reverse=True)[:20]:
-    print(f"{t:7.2f} s  {name}  {args[:110]}")
-print(f"{len(out)} compilations (nested ones include their callees)")
+def phase(name, make):
+    c0, n0 = cpu(), len(BUF)
+    env = make()
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    report(name, cpu() - c0, BUF[n0:])
+def report(name, cpu_s, buf):
+    stack, own, passes, count = [], defaultdict(float), defaultdict(float), defaultdict(int)
+    for ts, e in buf:
+        if e.is_start:
+            if e.kind == "numba:compile":
+                f = e.data["dispatcher"].py_func
+                key = f"{f.__module__}.{f.__name__}".replace("mdep_env.", "")
+                count[key] += 1
+            else:
+                key = e.data["name"]
+            stack.append([e.kind, key, ts, 0.0])
+            continue
+        kind, key, t0, inner = stack.pop()
+        if stack:
+            stack[-1][3] += ts - t0
+        if kind == "numba:compile":
+            own[key] += ts - t0 - inner
+        else:  # a pass named "<pass> [<function>]": its time is the function's
+            fn = key.rsplit("[", 1)[-1].rstrip("]")
+            fn = next((k for k in count if k.endswith("." + fn)), fn)
+            own[fn] += ts - t0 - inner
+            passes[key.split(" [")[0]] += ts - t0 - inner
+    print(f"{name}: process CPU {cpu_s:.1f} s, {sum(count.values())} compilations, numba's share {sum(own.values()):.1f} s")
+    for key, t in sorted(own.items(), key=lambda kv: -kv[1])[:int(sys.argv[3])]:
+        print(f"  {t:6.2f} s  {key}" + (f"  (x{count[key]})" if count[key] > 1 else ""))
+    print("  passes: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(passes.items(), key=lambda kv: -kv[1])[:6]))
+phase(f"gym.make({sys.argv[1]!r})", lambda: gym.make(sys.argv[1]))
+if sys.argv[2] == "1":
+    phase(f"gym.make_vec({sys.argv[1]!r}, num_envs=4)", lambda: gym.make_vec(sys.argv[1], num_envs=4))
 """
 
 
@@ -94,6 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ids", default="MDEP-Delayed-v0")
     p.add_argument("--rounds", type=int, default=1)
     p.add_argument("--profile", action="store_true")
+    p.add_argument("--batched", action="store_true", help="with --profile: also the batched env (make_vec)")
+    p.add_argument("--top", type=int, default=25, help="with --profile: functions listed")
     p.add_argument("--cache-root", type=Path, default=None,
                    help="keep each measurement's fresh cache as ncache_<n> here (default: temporary folders)")
     args = p.parse_args(argv)
@@ -102,8 +141,9 @@ def main(argv: list[str] | None = None) -> int:
         with fresh_cache(args.cache_root) as cache:
             env = {**os.environ, "PYTHONPATH": str(HERE), "NUMBA_CACHE_DIR": cache}
             for env_id in args.ids.split(","):
-                print(f"{env_id}: compile profile (fresh cache)")
-                subprocess.run([sys.executable, "-c", _PROFILE, env_id], env=env, cwd=HERE, check=True)
+                print(f"{env_id}: compile profile (fresh cache; thread CPU time)")
+                subprocess.run([sys.executable, "-c", _PROFILE, env_id, str(int(args.batched)), str(args.top)],
+                               env=env, cwd=HERE, check=True)
         return 0
     trees = {"this": HERE}
     if args.baseline is not None:
@@ -111,24 +151,26 @@ def main(argv: list[str] | None = None) -> int:
     for k, tree in enumerate(args.also):
         trees[f"also{k + 1}"] = tree.resolve()
     for env_id in args.ids.split(","):
-        res: dict[str, list[tuple[float, float]]] = {k: [] for k in trees}
+        res: dict[str, list[tuple[float, float, float, float]]] = {k: [] for k in trees}
         for r in range(args.rounds):
             for name in list(trees) if r % 2 == 0 else list(trees)[::-1]:
                 with fresh_cache(args.cache_root) as cache:
                     cold, said = make(trees[name], env_id, cache)
                     warm, _ = make(trees[name], env_id, cache)
-                res[name].append((cold["make_s"], warm["make_s"]))
-                print(f"  {env_id} round {r} {name:8s} cold {cold['make_s']:6.1f} s, second process "
-                      f"{warm['make_s']:5.1f} s ({cold['module']})")
+                res[name].append((cold["make_s"], warm["make_s"], cold["cpu_s"], warm["cpu_s"]))
+                print(f"  {env_id} round {r} {name:8s} cold {cold['make_s']:6.1f} s wall, {cold['cpu_s']:6.1f} s CPU; "
+                      f"second process {warm['make_s']:5.1f} s wall, {warm['cpu_s']:5.1f} s CPU ({cold['module']}; "
+                      f"load {os.getloadavg()[0]:.1f})")
                 for line in said.splitlines():
                     print(f"      stderr: {line}")
         for name, x in res.items():
-            cold = sorted(c for c, _ in x)[len(x) // 2]
-            warm = sorted(w for _, w in x)[len(x) // 2]
-            line = f"{env_id}: {name:8s} cold gym.make {cold:6.1f} s, second process {warm:5.1f} s (median)"
+            med = [sorted(col)[len(col) // 2] for col in zip(*x, strict=True)]
+            line = (f"{env_id}: {name:8s} cold gym.make {med[0]:6.1f} s wall, {med[2]:6.1f} s CPU; second process "
+                    f"{med[1]:5.1f} s wall, {med[3]:5.1f} s CPU (medians)")
             if name != "baseline" and "baseline" in res:
-                ratios = sorted(a[0] / b[0] for a, b in zip(x, res["baseline"], strict=True))
-                line += f"; cold / baseline's {ratios[len(ratios) // 2]:.2f}"
+                ratios = sorted(a[2] / b[2] for a, b in zip(x, res["baseline"], strict=True))
+                line += f"; cold CPU / baseline's {ratios[len(ratios) // 2]:.2f} (per round: "
+                line += ", ".join(f"{q:.2f}" for q in ratios) + ")"
             print(line)
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0

@@ -41,15 +41,22 @@ from numba.typed import List
 from mdep_env.envs.observation import assemble, bin_power
 from mdep_env.physics import kernel as K
 
+INLINED = ("_advance", "_stop_before_telemetry", "slot_step")
+"""The functions on the way from :func:`step_slots` to the kernel's ``advance``, inlined (numba) into
+their callers: numba links the code of every function a compiled function calls into it and optimises and
+compiles the whole again, so each of them compiled on its own held the whole kernel once more (~3 s
+each of the batched env's first compile). The others are called, from compiled code only
+(``COMPILED_ONLY``: no Python entry)."""
+
 # field order of the typed lists
 F1 = ("par", "y", "st", "k1", "sp", "gp", "th_p", "pc_cum", "pc_E", "fr_g", "tel", "norm", "lo", "hi", "last_action")
-F2 = ("ctrl", "stab", "gtab", "th_c", "pc_g", "pc_t", "pc_lo", "pc_hi", "aux", "rec", "hist")
+F2 = ("ctrl", "stab", "gtab", "th_c", "pc_g", "pc_t", "pc_lo", "pc_hi", "aux", "rec", "hist", "scr", "sst", "s4")
 F3 = ("pc_X", "pc_Y", "pc_W", "smp", "rec_c")
-I1 = ("pc_n", "pc_tl", "fr_j")
+I1 = ("pc_n", "pc_tl", "fr_j", "hint", "ncs", "bst")
 (PAR, Y, ST, K1, SP, GP, TH_P, PC_CUM, PC_E, FR_G, TEL, NORM, LO, HI, LAST_ACTION) = range(len(F1))
-(CTRL, STAB, GTAB, TH_C, PC_G, PC_T, PC_LO, PC_HI, AUX, REC, HIST) = range(len(F2))
+(CTRL, STAB, GTAB, TH_C, PC_G, PC_T, PC_LO, PC_HI, AUX, REC, HIST, SCR, SST, S4) = range(len(F2))
 (PC_X, PC_Y, PC_W, SMP, REC_C) = range(len(F3))
-(PC_N, PC_TL, FR_J) = range(len(I1))
+(PC_N, PC_TL, FR_J, HINT, NCS, BST) = range(len(I1))
 
 # per-slot float64 scalars (ep)
 (E_T_F, E_DT, E_RSCALE, E_INV_T_LIM, E_T_FAIL, E_T_PEN, E_E_COST, E_F_PEN, E_P0, E_ACCEL0, E_BINS,
@@ -73,7 +80,7 @@ ST_GROW_CTRL = 100
 C = K.C
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **K.COMPILED_ONLY)
 def _set_controls(a, ep, ei, ctrl):
     """Append the action's controls at ground time ``t_now`` (Simulator.set_controls); False if the table is full."""
     nctrl = ei[I_NCTRL]
@@ -109,7 +116,7 @@ def _set_controls(a, ep, ei, ctrl):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # (see INLINED)
 def _advance(t_target, s, ei, f1, f2, f3, i1):
     """The kernel's advance of slot ``s`` to sail time ``t_target`` (s) on its buffers; the kernel's status."""
     b1 = s * len(F1)
@@ -121,10 +128,11 @@ def _advance(t_target, s, ei, f1, f2, f3, i1):
                      f1[b1 + TH_P], f2[b2 + TH_C], f2[b2 + PC_G], f2[b2 + PC_T], i1[bi + PC_N], f3[b3 + PC_X],
                      f3[b3 + PC_Y], f3[b3 + PC_W], f2[b2 + PC_LO], f2[b2 + PC_HI], i1[bi + PC_TL], f1[b1 + PC_CUM],
                      f1[b1 + PC_E], f1[b1 + FR_G], i1[bi + FR_J], f3[b3 + SMP], f2[b2 + AUX], f2[b2 + REC],
-                     f3[b3 + REC_C], ei[s, I_LEVEL])
+                     f3[b3 + REC_C], ei[s, I_LEVEL], i1[bi + HINT], f2[b2 + SCR], f2[b2 + SST], i1[bi + NCS],
+                     i1[bi + BST], f2[b2 + S4])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **K.COMPILED_ONLY)
 def _emitted_J(ctrl, nctrl, p0, t):
     """Simulator.emitted_J: laser energy emitted up to ground time ``t`` (s), J, summed as numpy's ``np.sum``."""
     terms = np.empty(nctrl)
@@ -137,7 +145,7 @@ def _emitted_J(ctrl, nctrl, p0, t):
     return _pairwise_sum(terms, nctrl)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **K.COMPILED_ONLY)
 def _pairwise_block(x, lo, n):
     """numpy's pairwise summation of a block ``x[lo:lo + n]``, ``n <= 128`` (8 accumulators)."""
     if n < 8:
@@ -165,14 +173,14 @@ def _pairwise_block(x, lo, n):
     return s
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **K.COMPILED_ONLY)
 def _pairwise_sum(x, n):
     """``np.sum(x[:n])`` bit for bit: numpy's pairwise summation (halves above 128 entries, blocks below).
 
     The halves are walked with an explicit stack: a recursive function loaded from numba's cache crashed.
     """
     if n <= 128:
-        return _pairwise_block(x, 0, n)
+        return _pairwise_block(x, K.ZERO, n)  # (a literal 0 compiled it once more)
     lo_s = np.empty(64, np.int64)
     n_s = np.empty(64, np.int64)
     stage = np.empty(64, np.int64)
@@ -212,7 +220,7 @@ def _pairwise_sum(x, n):
             return ret
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **K.COMPILED_ONLY)
 def _telemetry_row(s, t_now, ei, f1, f2, f3, bins_per_rad_s):
     """MDEPEnv._telemetry_row: the newest node whose light has reached the ground by ``t_now`` (s), into ``tel``."""
     b1 = s * len(F1)
@@ -263,7 +271,7 @@ def _telemetry_row(s, t_now, ei, f1, f2, f3, bins_per_rad_s):
     return tel
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # (see INLINED)
 def _stop_before_telemetry(s, t_end, ep, ei, f1, f2, f3, i1):
     """MDEPEnv._stop_before_telemetry, resumable: the pending stop is kept in ep/ei across a grow."""
     b1 = s * len(F1)
@@ -299,7 +307,7 @@ def _stop_before_telemetry(s, t_end, ep, ei, f1, f2, f3, i1):
     return K.ST_DONE
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **K.COMPILED_ONLY)
 def _finish(s, t_prev, last, ep, ei, f1, f2, f3, out, obs):
     """The rest of MDEPEnv.step after the advance: reward, book-keeping, history row, observation."""
     b1 = s * len(F1)
@@ -393,7 +401,7 @@ def _finish(s, t_prev, last, ep, ei, f1, f2, f3, out, obs):
     assemble(obs_row, spec, t_s, f1[b1 + NORM], f1[b1 + LAST_ACTION], f1[b1 + LO], f1[b1 + HI], obs[s])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # (see INLINED)
 def slot_step(s, actions, ep, ei, f1, f2, f3, i1, out, obs):
     """Advance slot ``s`` by one control interval (MDEPEnv.step after the action's validation); a status.
 
@@ -464,8 +472,8 @@ def new_lists(n, p1, p2, p3, pi):
 
 @numba.njit(cache=True)
 def point_slot(s, f1, f2, f3, i1, par, y, st, k1, sp, gp, th_p, pc_cum, pc_E, fr_g, tel, norm, lo, hi, last_action,
-               ctrl, stab, gtab, th_c, pc_g, pc_t, pc_lo, pc_hi, aux, rec, hist, pc_X, pc_Y, pc_W, smp, rec_c,
-               pc_n, pc_tl, fr_j):
+               ctrl, stab, gtab, th_c, pc_g, pc_t, pc_lo, pc_hi, aux, rec, hist, scr, sst, s4, pc_X, pc_Y, pc_W, smp,
+               rec_c, pc_n, pc_tl, fr_j, hint, ncs, bst):
     """Point slot ``s``'s entries of the lists at these arrays (the order of F1, F2, F3, I1)."""
     b = s * len(F1)
     f1[b + PAR], f1[b + Y], f1[b + ST], f1[b + K1], f1[b + SP] = par, y, st, k1, sp
@@ -474,7 +482,9 @@ def point_slot(s, f1, f2, f3, i1, par, y, st, k1, sp, gp, th_p, pc_cum, pc_E, fr
     b = s * len(F2)
     f2[b + CTRL], f2[b + STAB], f2[b + GTAB], f2[b + TH_C], f2[b + PC_G], f2[b + PC_T] = ctrl, stab, gtab, th_c, pc_g, pc_t
     f2[b + PC_LO], f2[b + PC_HI], f2[b + AUX], f2[b + REC], f2[b + HIST] = pc_lo, pc_hi, aux, rec, hist
+    f2[b + SCR], f2[b + SST], f2[b + S4] = scr, sst, s4
     b = s * len(F3)
     f3[b + PC_X], f3[b + PC_Y], f3[b + PC_W], f3[b + SMP], f3[b + REC_C] = pc_X, pc_Y, pc_W, smp, rec_c
     b = s * len(I1)
     i1[b + PC_N], i1[b + PC_TL], i1[b + FR_J] = pc_n, pc_tl, fr_j
+    i1[b + HINT], i1[b + NCS], i1[b + BST] = hint, ncs, bst

@@ -284,7 +284,7 @@ def ground_mirror(s: Scenario) -> tuple[Mirror, float, float]:
 
 
 _BUFFERS = ("_pc_g", "_pc_t", "_pc_n", "_pc_X", "_pc_Y", "_pc_W", "_pc_lo", "_pc_hi", "_pc_tl", "_pc_cum", "_pc_E",
-            "_fr_g", "_fr_j", "_smp", "_aux", "_rec", "_rec_c")
+            "_fr_g", "_fr_j", "_smp", "_aux", "_rec", "_rec_c", *(f"_{name}" for name in K.SCRATCH))
 """The simulator's work buffers that survive a reset (allocated by its first ``reset``, grown by the kernel's statuses)."""
 
 
@@ -422,6 +422,8 @@ class Simulator:
             level = RECORD_LEVELS[self.record]
             self._rec = np.zeros((4096 if level else 1, 10))
             self._rec_c = np.zeros((4096 if level > 1 else 1, ncap if level > 1 else 1, 2))
+            for name, a in K.new_scratch(ncap).items():
+                setattr(self, f"_{name}", a)
         # the first reflection's front: component 1 is born when the first light is back
         K.insert_front(self._v0 + 2.0 * q0 / C_M_S, 1, self._fr_g, self._fr_j, self._st)
         self._wall = 0.0
@@ -515,7 +517,7 @@ class Simulator:
             "pc_W": self._pc_W, "pc_lo": self._pc_lo, "pc_hi": self._pc_hi, "pc_tl": self._pc_tl,
             "pc_cum": self._pc_cum, "pc_E": self._pc_E, "fr_g": self._fr_g, "fr_j": self._fr_j,
             "smp": self._smp, "aux": self._aux, "rec": self._rec, "rec_c": self._rec_c,
-            "rec_level": RECORD_LEVELS[self.record],
+            "rec_level": RECORD_LEVELS[self.record], **{name: getattr(self, f"_{name}") for name in K.SCRATCH},
         }
 
     def set_schedule(self, schedule: Iterable[tuple[float, Mapping[str, float]]]) -> None:
@@ -602,6 +604,7 @@ class Simulator:
             self._sk[0], self._sk[1], self._sk[2], self._gk[0], self._gk[1], self._gk[2], self._th_p, self._th_c,
             self._pc_g, self._pc_t, self._pc_n, self._pc_X, self._pc_Y, self._pc_W, self._pc_lo, self._pc_hi, self._pc_tl,
             self._pc_cum, self._pc_E, self._fr_g, self._fr_j, self._smp, self._aux, self._rec, self._rec_c, level,
+            self._hint, self._scr, self._sst, self._ncs, self._bst, self._s4,
         )
 
     def advance(self, dt_s: float) -> SailState:
@@ -644,6 +647,7 @@ class Simulator:
             a = getattr(self, name)
             setattr(self, name, np.concatenate([a, np.zeros_like(a)], axis=1))
         self._smp = np.concatenate([self._smp, np.zeros_like(self._smp)], axis=2)
+        self._bst = K.new_scratch(self._pc_X.shape[1])["bst"]
         if RECORD_LEVELS[self.record] > 1:
             self._rec_c = np.concatenate([self._rec_c, np.zeros_like(self._rec_c)], axis=1)
 

@@ -40,6 +40,7 @@ from mdep_env.physics.kernel.history import (
     window,
 )
 from mdep_env.physics.kernel.layout import (
+    COMPILED_ONLY,
     EPS_SIDE,
     GO_ON,
     I_ABS,
@@ -121,6 +122,7 @@ from mdep_env.physics.kernel.layout import (
     ST_GROW_REC,
     ST_STUCK,
     YES,
+    ZERO,
     ZERO_STEPS_MAX,
 )
 from mdep_env.physics.kernel.limits import (
@@ -142,8 +144,10 @@ from mdep_env.physics.kernel.step import (
     PI_BETA,
     REJ_EXP,
     SAFETY,
+    SCRATCH,
     SHRINK_MIN,
     advance,
+    new_scratch,
 )
 from mdep_env.physics.kernel.tableau import (
     A21,
@@ -221,6 +225,7 @@ __all__ = [
     "C3",
     "C4",
     "C5",
+    "COMPILED_ONLY",
     "D1",
     "D3",
     "D4",
@@ -281,6 +286,7 @@ __all__ = [
     "REJ_EXP",
     "RIGHT",
     "SAFETY",
+    "SCRATCH",
     "SHRINK_MIN",
     "SLOT_END",
     "SLOT_INNER",
@@ -326,6 +332,7 @@ __all__ = [
     "S_T_NODE",
     "S_V",
     "YES",
+    "ZERO",
     "ZERO_STEPS_MAX",
     "advance",
     "aim_at_target",
@@ -343,6 +350,7 @@ __all__ = [
     "lagrange4_slope",
     "lookup_W",
     "lump_tail",
+    "new_scratch",
     "piece_integral",
     "piece_value",
     "responses_alike",

@@ -102,6 +102,8 @@ RIGHT, INSIDE, LEFT = np.int64(1), np.int64(0), np.int64(-1)
 YES, NO = np.bool_(True), np.bool_(False)
 SLOT_START, SLOT_INNER, SLOT_END, SLOT_MID = np.int64(0), np.int64(1), np.int64(3), np.int64(4)
 NO_BAND = np.int64(0)  # nbst = 0: no frozen band statuses
+ZERO = np.int64(0)  # a counter's start: ``n = 0`` types n Literal[int](0) until unified, and a callee it
+# reaches first is compiled once more for that literal (lump_tail was, from store.piece_keys' ``keep``)
 
 COMPILED_ONLY = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 """numba options of a function only compiled code calls: no Python entry. numba otherwise builds, lowers,
@@ -122,8 +124,8 @@ def python_entry(piece: Any) -> Any:
 PIECE = {"cache": True, "nogil": True, "_nrt": False, **COMPILED_ONLY}
 """numba options of the stepper's pieces that do real work (they call the right-hand side or scan the
 history): compiled once each and called, from compiled code only. They allocate nothing, so they run
-without reference counting (of their ~20 array arguments each); the scratch is allocated once per call by
-``step.advance``."""
+without reference counting (of their ~20 array arguments each); the scratch is the caller's
+(``step.new_scratch``)."""
 SMALL_PIECE = {"cache": True, "nogil": True, "_nrt": False, "inline": "always"}
 """numba options of the small pieces, inlined where they are called: a call passes every array of its
 bundles (~10 machine words an array), which for a piece of a few lines costs more than its work

@@ -1,6 +1,6 @@
 """The stepper: one accepted Dormand-Prince step from node to node, in pieces, and :func:`advance`, the loop of them.
 
-A step (:func:`_advance_steps`, one pass of its loop) is
+A step (one pass of :func:`advance`'s loop) is
 
 1. :func:`room`: done, or an array is full (the caller grows it and calls again);
 2. :func:`start_values`: the derivative at the node (first same as last: the previous step's end);
@@ -19,8 +19,11 @@ The arrays travel in bundles (tuples, unpacked where used): ``mir = (sk, sp, sta
 pc_cum, pc_E)`` (the pieces), ``fronts = (fr_g, fr_j)``, ``samples = (smp, aux, sst, ncs, bst)``
 (the step's samples: slot 0 its start, 1-2 the inner Lobatto samples or a stage, 3 its end, 4 the
 midpoint check), ``ks = (k1, ..., k7)`` (stage derivatives) and ``work = (ynew, ytmp, kd)``.
-Every piece allocates nothing and runs without numba's reference counting (``_nrt=False``); the
-scratch is allocated once per call by :func:`advance`.
+Every piece allocates nothing and runs without numba's reference counting (``_nrt=False``), and so
+does :func:`advance`: its scratch is the caller's (:func:`new_scratch`). The loop is :func:`advance`'s own
+body, not a function it calls: numba links a callee's code into its caller and optimises and compiles
+the whole again, so a loop of its own held the whole kernel twice (and inlined, numba's inlining of it
+cost as much); ``benchmarks/bench_first_run.py``.
 """
 
 from __future__ import annotations
@@ -573,14 +576,35 @@ def record_node(v_end, disc, y, st, samples, rec, rec_c, rec_level):
     st[S_NREC] = r + 1
 
 
-@numba.njit(**PIECE)
-def _advance_steps(t_target, par, y, st, ctrl, nctrl, mir, th, hist, fronts, samples, ks, work, quad, rec, rec_c,
-                   rec_level, hint):
-    """The stepping loop of :func:`advance` (one accepted step per pass), on the scratch it is given."""
-    sk, sp, _stab, gk, _gp, _gtab = mir
-    th_p, th_c = th
-    gq, sx, vals = quad
-    k1 = ks[0]
+@numba.njit(cache=True, nogil=True, _nrt=False)
+def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
+            pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
+            smp, aux, rec, rec_c, rec_level, hint, scr, sst, ncs, bst, s4):
+    """Integrate until the sail time ``v + q/c`` equals ``t_target`` (s), stepping onto every front.
+
+    Returns a status code: ``ST_DONE``, or ``ST_GROW_*`` when an array is full
+    (the caller enlarges it and calls again: the state is consistent at a node),
+    or ``ST_FAIL`` (step size underflow or beta -> 1).
+
+    The scratch is the caller's (:data:`SCRATCH`, made by :func:`new_scratch`; ``bst`` at least as
+    long as a piece holds components), set here as a fresh one would be, so that nothing in the kernel
+    allocates and it runs without numba's reference counting; its contents do not outlive the call.
+    """
+    hint[0] = int(st[S_HINT])
+    for i in range(ncs.shape[0]):
+        ncs[i] = 0
+    for i in range(bst.shape[0]):
+        bst[i] = 0
+    for r in range(s4.shape[0]):
+        for c in range(s4.shape[1]):
+            s4[r, c] = 0.0
+    mir = (sk, sp, stab, gk, gp, gtab)
+    hist = (pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E)
+    fronts = (fr_g, fr_j)
+    samples = (smp, aux, sst, ncs, bst)
+    ks = (k1, scr[2], scr[3], scr[4], scr[5], scr[6], scr[7])
+    work = (scr[0], scr[1], scr[8])
+    gq, sx, vals = s4[0], s4[1], s4[2]
     ncap = hist[3].shape[1]
     rtol = par[P_RTOL]
     sail_band = sk == KIND_BAND
@@ -650,26 +674,14 @@ def _advance_steps(t_target, par, y, st, ctrl, nctrl, mir, th, hist, fronts, sam
             record_node(v_end, disc, y, st, samples, rec, rec_c, rec_level)
 
 
-@numba.njit(cache=True, nogil=True)
-def advance(t_target, par, y, st, k1, ctrl, nctrl, sk, sp, stab, gk, gp, gtab, th_p, th_c,
-            pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E, fr_g, fr_j,
-            smp, aux, rec, rec_c, rec_level):
-    """Integrate until the sail time ``v + q/c`` equals ``t_target`` (s), stepping onto every front.
+SCRATCH = ("hint", "scr", "sst", "ncs", "bst", "s4")
+""":func:`advance`'s scratch arguments, in order: the piece-search hint (1, int64), ynew, ytmp, k2..k7
+and the dense output (9 x NY), v, q and beta at the step's four samples (4 x 3), the samples' component
+counts (4, int64), the sail band status of each component (int64, one per component slot), and the
+history check's and the piece build's vectors gq, sx, vals (3 x 4)."""
 
-    Returns a status code: ``ST_DONE``, or ``ST_GROW_*`` when an array is full
-    (the caller enlarges it and calls again: the state is consistent at a node),
-    or ``ST_FAIL`` (step size underflow or beta -> 1).
-    """
-    # the scratch is allocated here, so that the stepping loop allocates nothing and runs
-    # without numba's reference counting (:func:`_advance_steps`)
-    hint = np.zeros(1, dtype=np.int64)
-    hint[0] = int(st[S_HINT])
-    scr = np.empty((9, NY))  # ynew, ytmp, k2..k7, kd
-    sst = np.empty((4, 3))  # v, q, beta at the four samples
-    ncs = np.zeros(4, dtype=np.int64)
-    bst = np.zeros(pc_X.shape[1], dtype=np.int64)  # sail band status of each component over the step
-    s4 = np.zeros((3, 4))  # gq, sx, vals: the history check and the piece build
-    return _advance_steps(t_target, par, y, st, ctrl, nctrl, (sk, sp, stab, gk, gp, gtab), (th_p, th_c),
-                          (pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, pc_cum, pc_E), (fr_g, fr_j),
-                          (smp, aux, sst, ncs, bst), (k1, scr[2], scr[3], scr[4], scr[5], scr[6], scr[7]),
-                          (scr[0], scr[1], scr[8]), (s4[0], s4[1], s4[2]), rec, rec_c, rec_level, hint)
+
+def new_scratch(ncap: int) -> dict[str, np.ndarray]:
+    """A scratch for :func:`advance` of pieces of ``ncap`` component slots (by :data:`SCRATCH` name)."""
+    return {"hint": np.zeros(1, dtype=np.int64), "scr": np.zeros((9, NY)), "sst": np.zeros((4, 3)),
+            "ncs": np.zeros(4, dtype=np.int64), "bst": np.zeros(ncap, dtype=np.int64), "s4": np.zeros((3, 4))}

@@ -12,7 +12,18 @@ import numba
 
 from mdep_env.core.constants import C_M_S as C
 from mdep_env.physics.kernel.history import insert_front, piece_integral
-from mdep_env.physics.kernel.layout import NSMP, P_MERGE, P_PTOL, PIECE, S_DROP, S_LUMPN, S_MERR, S_NPC, SMALL_PIECE
+from mdep_env.physics.kernel.layout import (
+    NSMP,
+    P_MERGE,
+    P_PTOL,
+    PIECE,
+    S_DROP,
+    S_LUMPN,
+    S_MERR,
+    S_NPC,
+    SMALL_PIECE,
+    ZERO,
+)
 from mdep_env.physics.kernel.tail import lump_tail
 
 
@@ -26,7 +37,7 @@ def piece_keys(npc, ptol, samples, hist):
         for i in range(ncs[s], nn):
             for c in range(NSMP):
                 smp[c, s, i] = 0.0
-    keep = 0
+    keep = ZERO
     for i in range(nn):
         for s in range(4):
             if smp[0, s, i] > ptol:
