@@ -56,7 +56,7 @@ class MirrorKernel:
     table: np.ndarray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def mirror_ra(kind: int, params: np.ndarray, table: np.ndarray, omega: float) -> tuple[float, float]:
     """Reflectance and absorptance of a mirror at angular frequency ``omega`` (rad/s).
 

@@ -34,14 +34,14 @@ KULKARNI = 3
 MODES = {"none": NONE, "gaussian": GAUSSIAN, "gaussian_focus": GAUSSIAN_FOCUS, "kulkarni": KULKARNI}
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def capture_gaussian(d_rx_m: float, radius_m: float) -> float:
     """Fraction of a Gaussian beam of 1/e^2 radius ``radius_m`` caught by a disc of diameter ``d_rx_m``."""
     x = d_rx_m / radius_m
     return -math.expm1(-0.5 * x * x)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def beam_radius_m(z_m: float, omega: float, d_tx_m: float, phi: float, z_focus_m: float) -> float:
     """1/e^2 radius at distance ``z_m`` of a beam from an emitter of diameter ``d_tx_m`` focused at ``z_focus_m``.
 
@@ -54,21 +54,21 @@ def beam_radius_m(z_m: float, omega: float, d_tx_m: float, phi: float, z_focus_m
     return w0 * math.sqrt(a * a + b * b)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def f_optimal(q_m: float, omega: float, d_s_m: float, d_de_m: float, phi: float) -> float:
     """Seed's optimal-focus capture fraction F_up = F_down."""
     x = d_s_m * d_de_m * omega / (4.0 * phi * C_M_S * q_m)
     return -math.expm1(-0.5 * x * x)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def f_kulkarni(q_m: float, omega: float, d_s_m: float, d_de_m: float) -> float:
     """Kulkarni et al. (2018) two-regime capture fraction."""
     x = d_de_m * d_s_m * omega / (4.0 * math.pi * 1.22 * C_M_S * q_m)
     return min(x * x, 1.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def f_up(mode: int, q_m: float, omega: float, d_s_m: float, d_de_m: float, phi: float,
          focus_ratio: float) -> float:
     """Fraction of the beam leaving the array (or M_DE) that lands on the sail at distance ``q_m``."""
@@ -81,7 +81,7 @@ def f_up(mode: int, q_m: float, omega: float, d_s_m: float, d_de_m: float, phi: 
     return f_kulkarni(q_m, omega, d_s_m, d_de_m)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def f_down(mode: int, q_m: float, omega: float, d_s_m: float, d_de_m: float, phi: float) -> float:
     """Fraction of the beam reflected by the sail (at distance ``q_m``) that lands on M_DE."""
     if mode == NONE:

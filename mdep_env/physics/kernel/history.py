@@ -18,7 +18,7 @@ from mdep_env.physics.kernel.layout import COMPILED_ONLY, INSIDE, P_B, S_FRHEAD,
 from mdep_env.physics.kernel.tableau import GL_W, GL_X
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def lagrange4(x0, x1, x2, x3, x):
     """Cubic Lagrange weights at ``x`` for nodes x0..x3 (a tuple: no array to allocate in the hot paths)."""
     d0 = x - x0
@@ -89,7 +89,7 @@ def control_index(g, side, ctrl_g, nctrl):
     return lo
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(cache=True, inline="always")
 def piece_value(wts, pc, j, m):
     """Component ``m`` of piece ``j`` of a history channel ``pc`` at the point of the Lagrange weights ``wts``."""
     return wts[0] * pc[j, m, 0] + wts[1] * pc[j, m, 1] + wts[2] * pc[j, m, 2] + wts[3] * pc[j, m, 3]
