@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from mdep_env.core.mirrors import mirror_ra
+from mdep_env.physics.kernel.called import mirror_ra_called
 from mdep_env.physics.kernel.layout import COMPILED_ONLY, INSIDE, P_B, S_FRHEAD, S_NFR
 from mdep_env.physics.kernel.tableau import GL_W, GL_X
 
@@ -192,7 +192,7 @@ def window(v_a, v_b, ctrl, nctrl, gk, gp, gtab, par, pc_g, pc_n, pc_X, pc_Y, pc_
                 Y = wts[0] * pc_Y[jj, i, 0] + wts[1] * pc_Y[jj, i, 1] + wts[2] * pc_Y[jj, i, 2] + wts[3] * pc_Y[jj, i, 3]
                 W = wts[0] * pc_W[jj, i, 0] + wts[1] * pc_W[jj, i, 1] + wts[2] * pc_W[jj, i, 2] + wts[3] * pc_W[jj, i, 3]
                 if Y > 0.0:
-                    acc += b * mirror_ra(gk, gp, gtab, W / sc)[0] * Y
+                    acc += b * mirror_ra_called(gk, gp, gtab, W / sc)[0] * Y
             dep += GL_W[m] * acc * (hi - lo)
     return cum_a, arr, dep, total
 

@@ -12,8 +12,7 @@ import math
 
 import numba
 
-from mdep_env.core.mirrors import mirror_ra
-from mdep_env.physics.diffraction import f_up
+from mdep_env.physics.kernel.called import f_up_called, mirror_ra_called
 from mdep_env.physics.kernel.history import find_piece, lagrange4, lagrange4_slope, lookup_W, piece_value
 from mdep_env.physics.kernel.layout import (
     COMPILED_ONLY,
@@ -84,13 +83,13 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
                     dY += wr[k] * pc_Y[j + 1, m, k] - wl[k] * pc_Y[j, m, k]
                     dX += wr[k] * pc_X[j + 1, m, k] - wl[k] * pc_X[j, m, k]
                 W = pc_W[j, m, 3]
-                rg = b * mirror_ra(gk, gp, gtab, W / scut)[0]
+                rg = b * mirror_ra_called(gk, gp, gtab, W / scut)[0]
                 i = m + 1
                 if i < nbst:
                     rs = sp[2] if bst[i] == 1 else sp[4]
                 else:
-                    rs = mirror_ra(sk, sp, stab, sD * W)[0]
-                fup = f_up(mode, y[IQ], W, par[P_DS], par[P_DDE], par[P_PHI], focus)
+                    rs = mirror_ra_called(sk, sp, stab, sD * W)[0]
+                fup = f_up_called(mode, y[IQ], W, par[P_DS], par[P_DDE], par[P_PHI], focus)
                 jump += abs(dY) * rg * (1.0 - rs * fup) + abs(dX - rg * dY)
             if jump * h * h * kink_quadrature_error((gb - v) / h) > tol:
                 return gb - v

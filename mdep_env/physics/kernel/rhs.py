@@ -15,6 +15,7 @@ import numba
 from mdep_env.core.constants import C_M_S as C
 from mdep_env.core.mirrors import mirror_ra
 from mdep_env.physics.diffraction import f_down, f_up
+from mdep_env.physics.kernel.called import f_down_called, f_up_called, mirror_ra_called
 from mdep_env.physics.kernel.history import control_index, find_piece, lagrange4
 from mdep_env.physics.kernel.layout import (
     COMPILED_ONLY,
@@ -199,16 +200,6 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     return ncomp
 
 
-# Compiled copies of the mirror and capture-fraction helpers, called rather than inlined, for
-# :func:`responses_alike` alone: it runs only where a tail is lumped (never in the env's tasks), and at its
-# eight call sites numba inlined those helpers (a capture fraction inlines four more) on every cold first
-# run. Elsewhere they stay inlined: called, they cost the env's step ~6 % (``benchmarks/bench_env.py
-# --only compare``). Not cached themselves: their code is cached inside ``responses_alike``'s.
-_mirror_ra_called = numba.njit(mirror_ra.py_func)
-_f_up_called = numba.njit(f_up.py_func)
-_f_down_called = numba.njit(f_down.py_func)
-
-
 @numba.njit(cache=True, **COMPILED_ONLY)
 def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, tol):
     """True if light of lab frequencies ``w1`` and ``w2`` (rad/s, on its way to M_DE) is treated alike.
@@ -223,16 +214,16 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab,
     ds = par[P_DS]
     dde = par[P_DDE]
     phi = par[P_PHI]
-    if abs(_mirror_ra_called(gk, gp, gtab, w1 / scut)[0] - _mirror_ra_called(gk, gp, gtab, w2 / scut)[0]) > tol:
+    if abs(mirror_ra_called(gk, gp, gtab, w1 / scut)[0] - mirror_ra_called(gk, gp, gtab, w2 / scut)[0]) > tol:
         return False
-    if abs(_f_up_called(mode, q, w1, ds, dde, phi, focus) - _f_up_called(mode, q, w2, ds, dde, phi, focus)) > tol:
+    if abs(f_up_called(mode, q, w1, ds, dde, phi, focus) - f_up_called(mode, q, w2, ds, dde, phi, focus)) > tol:
         return False
-    r1, a1 = _mirror_ra_called(sk, sp, stab, sD * w1)
-    r2, a2 = _mirror_ra_called(sk, sp, stab, sD * w2)
+    r1, a1 = mirror_ra_called(sk, sp, stab, sD * w1)
+    r2, a2 = mirror_ra_called(sk, sp, stab, sD * w2)
     if abs(r1 - r2) > tol or abs(a1 - a2) > tol:
         return False
     D = sD * sD
-    return abs(_f_down_called(mode, q, D * w1, ds, dde, phi) - _f_down_called(mode, q, D * w2, ds, dde, phi)) <= tol
+    return abs(f_down_called(mode, q, D * w1, ds, dde, phi) - f_down_called(mode, q, D * w2, ds, dde, phi)) <= tol
 
 
 @numba.njit(cache=True, inline="always")
