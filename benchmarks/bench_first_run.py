@@ -20,7 +20,9 @@ load average is printed: compile time is CPU time, so concurrent jobs stretch bo
 ``--profile`` prints, for a cold make in this tree (then ``reset`` and one step; with ``--batched``
 also ``gym.make_vec(id, num_envs=4)``, its reset and a step), the thread CPU time numba spent on each
 function, exclusive of the functions it compiled inside (numba's event API: compile and pass events),
-largest first, the passes' totals, and the functions compiled more than once.
+largest first, the passes' totals, and the functions compiled more than once; with ``--llvm`` also
+LLVM's time per compiled library (numba links every callee's code into its caller's library and
+optimises the whole again, so a deep call tree is optimised once per level).
 """
 
 from __future__ import annotations
@@ -62,6 +64,21 @@ for kind in ("numba:compile", "numba:run_pass"):
 def cpu():
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
+LLVM = defaultdict(lambda: defaultdict(float))  # library -> LLVM step -> thread CPU s
+if sys.argv[4] == "1":  # time numba's LLVM work per compiled library (numba.core.codegen, private methods)
+    from numba.core import codegen
+    def timed(cls, meth, step):
+        orig = getattr(cls, meth)
+        def run(self, *a, **k):
+            t0 = time.thread_time()
+            try:
+                return orig(self, *a, **k)
+            finally:
+                LLVM[self.name][step] += time.thread_time() - t0
+        setattr(cls, meth, run)
+    timed(codegen.CPUCodeLibrary, "_optimize_functions", "function passes")
+    timed(codegen.CPUCodeLibrary, "_optimize_final_module", "module passes")
+    timed(codegen.JITCodeLibrary, "_finalize_specific", "machine code")
 import gymnasium as gym
 import mdep_env
 def phase(name, make):
@@ -96,6 +113,12 @@ def report(name, cpu_s, buf):
     for key, t in sorted(own.items(), key=lambda kv: -kv[1])[:int(sys.argv[3])]:
         print(f"  {t:6.2f} s  {key}" + (f"  (x{count[key]})" if count[key] > 1 else ""))
     print("  passes: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(passes.items(), key=lambda kv: -kv[1])[:6]))
+    if LLVM:
+        rows = sorted(LLVM.items(), key=lambda kv: -sum(kv[1].values()))
+        print(f"  LLVM: {sum(sum(d.values()) for _, d in rows):.1f} s in {len(rows)} libraries; largest:")
+        for lib, d in rows[:8]:
+            print(f"    {sum(d.values()):5.2f} s  {lib}  (" + ", ".join(f"{k} {v:.2f}" for k, v in d.items()) + ")")
+        LLVM.clear()
 phase(f"gym.make({sys.argv[1]!r})", lambda: gym.make(sys.argv[1]))
 if sys.argv[2] == "1":
     phase(f"gym.make_vec({sys.argv[1]!r}, num_envs=4)", lambda: gym.make_vec(sys.argv[1], num_envs=4))
@@ -133,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile", action="store_true")
     p.add_argument("--batched", action="store_true", help="with --profile: also the batched env (make_vec)")
     p.add_argument("--top", type=int, default=25, help="with --profile: functions listed")
+    p.add_argument("--llvm", action="store_true",
+                   help="with --profile: also LLVM's CPU time per compiled library (optimisation, machine code)")
     p.add_argument("--cache-root", type=Path, default=None,
                    help="keep each measurement's fresh cache as ncache_<n> here (default: temporary folders)")
     args = p.parse_args(argv)
@@ -142,7 +167,8 @@ def main(argv: list[str] | None = None) -> int:
             env = {**os.environ, "PYTHONPATH": str(HERE), "NUMBA_CACHE_DIR": cache}
             for env_id in args.ids.split(","):
                 print(f"{env_id}: compile profile (fresh cache; thread CPU time)")
-                subprocess.run([sys.executable, "-c", _PROFILE, env_id, str(int(args.batched)), str(args.top)],
+                subprocess.run([sys.executable, "-c", _PROFILE, env_id, str(int(args.batched)), str(args.top),
+                                str(int(args.llvm))],
                                env=env, cwd=HERE, check=True)
         return 0
     trees = {"this": HERE}

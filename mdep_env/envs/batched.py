@@ -164,7 +164,7 @@ class BatchedEpisodes:
         lists = self._lists
         status = self._status
         while True:
-            with compile_notice(BK.step_slots, "the batched env's step", "30 s"):
+            with compile_notice(BK.step_slots, "the batched env's step", "15-30 s"):
                 self._step_parts(lists, status)
             pending = np.flatnonzero(run & (status != K.ST_DONE))
             if pending.size == 0:
