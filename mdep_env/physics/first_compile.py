@@ -5,11 +5,13 @@ in the ``__pycache__`` folders beside the package's sources, or, where those are
 user cache folder; ``NUMBA_CACHE_DIR`` moves it (numba's own setting). A later process loads the
 cache in about a second. :func:`compile_notice` prints one line to stderr when the cache for the
 compiled function it guards is missing or stale (the first run, or a changed source); it looks
-once per process and function (later calls cost a set lookup).
+once per process and function (later calls cost a set lookup). While it compiles, Python's cyclic
+garbage collector is paused.
 """
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 from contextlib import contextmanager
@@ -52,7 +54,18 @@ def compile_notice(func: Any, what: str, about: str):
         yield
         return
     _CHECKED.add(key)
-    if not is_cached(func):
-        print(f"mdep_env: compiling {what} (first run only, about {about}; cached in {cache_dir(func)}, "
-              "NUMBA_CACHE_DIR moves it)", file=sys.stderr, flush=True)
-    yield
+    if is_cached(func):
+        yield
+        return
+    print(f"mdep_env: compiling {what} (first run only, about {about}; cached in {cache_dir(func)}, "
+          "NUMBA_CACHE_DIR moves it)", file=sys.stderr, flush=True)
+    # numba's compile makes millions of short-lived objects, and the cyclic collector's passes over
+    # them were 3-8 % of a cold compile's CPU (benchmarks/bench_first_run.py); it is paused for the
+    # compile (~130 MB more at the peak) and runs again after it
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if paused:
+            gc.enable()
