@@ -12,10 +12,10 @@ import math
 
 import numba
 
-from mdep_env.core.mirrors import mirror_ra
-from mdep_env.physics.diffraction import f_up
+from mdep_env.physics.kernel.called import f_up_called, mirror_ra_called
 from mdep_env.physics.kernel.history import find_piece, lagrange4, lagrange4_slope, lookup_W, piece_value
 from mdep_env.physics.kernel.layout import (
+    COMPILED_ONLY,
     EPS_SIDE,
     I_ARR,
     IB,
@@ -42,7 +42,7 @@ from mdep_env.physics.kernel.tableau import kink_quadrature_error
 SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % of it (smaller: the grid never coarsens)
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)
 def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X, pc_Y, pc_W, npc, hint, bst,
               nbst):
     """The step (s) from ``v`` to the first history kink inside [v, v + h] the step must not straddle.
@@ -83,13 +83,13 @@ def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g
                     dY += wr[k] * pc_Y[j + 1, m, k] - wl[k] * pc_Y[j, m, k]
                     dX += wr[k] * pc_X[j + 1, m, k] - wl[k] * pc_X[j, m, k]
                 W = pc_W[j, m, 3]
-                rg = b * mirror_ra(gk, gp, gtab, W / scut)[0]
+                rg = b * mirror_ra_called(gk, gp, gtab, W / scut)[0]
                 i = m + 1
                 if i < nbst:
                     rs = sp[2] if bst[i] == 1 else sp[4]
                 else:
-                    rs = mirror_ra(sk, sp, stab, sD * W)[0]
-                fup = f_up(mode, y[IQ], W, par[P_DS], par[P_DDE], par[P_PHI], focus)
+                    rs = mirror_ra_called(sk, sp, stab, sD * W)[0]
+                fup = f_up_called(mode, y[IQ], W, par[P_DS], par[P_DDE], par[P_PHI], focus)
                 jump += abs(dY) * rg * (1.0 - rs * fup) + abs(dX - rg * dY)
             if jump * h * h * kink_quadrature_error((gb - v) / h) > tol:
                 return gb - v
@@ -112,7 +112,7 @@ def snap_to_piece(v, h, pc_g, npc, hint):
     return h
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)
 def ground_edge_stop(v, h, stop, stop_g, n0, ci, ctrl, mir, hist, npc, hint):
     """The first crossing of M_DE's band edge (with the cut-off in force) by a component in [v, v + h].
 
@@ -160,7 +160,7 @@ def ground_edge_stop(v, h, stop, stop_g, n0, ci, ctrl, mir, hist, npc, hint):
     return h, stop, stop_g, edge_j
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)
 def step_limits(v, y, st, n0, ci, par, ctrl, nctrl, mir, hist, fronts, npc, hint, bst, nbst, ground_band):
     """The longest step from ``v`` (s of ground time) the events allow, and the event it ends on.
 

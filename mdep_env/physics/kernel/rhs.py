@@ -15,8 +15,10 @@ import numba
 from mdep_env.core.constants import C_M_S as C
 from mdep_env.core.mirrors import mirror_ra
 from mdep_env.physics.diffraction import f_down, f_up
+from mdep_env.physics.kernel.called import f_down_called, f_up_called, mirror_ra_called
 from mdep_env.physics.kernel.history import control_index, find_piece, lagrange4
 from mdep_env.physics.kernel.layout import (
+    COMPILED_ONLY,
     EPS_SIDE,
     I_ABS,
     I_ARR,
@@ -42,7 +44,7 @@ from mdep_env.physics.kernel.layout import (
 )
 
 
-@numba.njit(cache=True, _nrt=False)  # allocates nothing: no reference counting of its array arguments
+@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)  # allocates nothing: no reference counting of its array arguments
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
@@ -198,7 +200,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     return ncomp
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, **COMPILED_ONLY)
 def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, tol):
     """True if light of lab frequencies ``w1`` and ``w2`` (rad/s, on its way to M_DE) is treated alike.
 
@@ -212,16 +214,16 @@ def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab,
     ds = par[P_DS]
     dde = par[P_DDE]
     phi = par[P_PHI]
-    if abs(mirror_ra(gk, gp, gtab, w1 / scut)[0] - mirror_ra(gk, gp, gtab, w2 / scut)[0]) > tol:
+    if abs(mirror_ra_called(gk, gp, gtab, w1 / scut)[0] - mirror_ra_called(gk, gp, gtab, w2 / scut)[0]) > tol:
         return False
-    if abs(f_up(mode, q, w1, ds, dde, phi, focus) - f_up(mode, q, w2, ds, dde, phi, focus)) > tol:
+    if abs(f_up_called(mode, q, w1, ds, dde, phi, focus) - f_up_called(mode, q, w2, ds, dde, phi, focus)) > tol:
         return False
-    r1, a1 = mirror_ra(sk, sp, stab, sD * w1)
-    r2, a2 = mirror_ra(sk, sp, stab, sD * w2)
+    r1, a1 = mirror_ra_called(sk, sp, stab, sD * w1)
+    r2, a2 = mirror_ra_called(sk, sp, stab, sD * w2)
     if abs(r1 - r2) > tol or abs(a1 - a2) > tol:
         return False
     D = sD * sD
-    return abs(f_down(mode, q, D * w1, ds, dde, phi) - f_down(mode, q, D * w2, ds, dde, phi)) <= tol
+    return abs(f_down_called(mode, q, D * w1, ds, dde, phi) - f_down_called(mode, q, D * w2, ds, dde, phi)) <= tol
 
 
 @numba.njit(cache=True, inline="always")
