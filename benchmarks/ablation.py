@@ -10,14 +10,16 @@ da = delay-aware; safety: forfeit = the forfeit reward, lag = PID-Lagrangian, sh
 with the forfeit reward; start: scratch, warm). Every cell is ``configs/ppo_lagrangian/delayed_pid_overheat10.yaml``
 but for the keys its cell changes (tests/agents/test_ablation_configs.py).
 
-``train``: a queue of (cell, seed), seed-major (seed 0 of every cell, then seed 1, ...), at most ``--jobs``
+``train``: a queue of (cell, seed), in two tiers (:data:`TIERS`: the base cell and the cells one factor away from
+it, then the rest), seed-major within a tier (seed 0 of every cell, then seed 1, ...), at most ``--jobs``
 trainings at a time (``agents.train`` in subprocesses, one thread each), each ``--steps`` env steps into
 ``RUNS/<cell>_s<seed>``. A run whose meta.json says ``finished`` is skipped (the queue is resumable); an
-unfinished one is started again from scratch (``--force``). A cell is ready when its config exists and, for a warm
-start, its student's ``model.zip``; the queue is re-read at each dispatch, so cells that become ready while it
-runs join it in seed-major order. No run is started after ``--stop-at`` (UTC, HH:MM) or once ``RUNS/STOP``
-exists (the runs in progress finish): a queue cut by the clock
-leaves whole seeds of every ready cell first, a balanced partial table.
+unfinished one is started again from scratch (``--force``), unless another process is training it (meta.json
+says running and its log changed in the last 3 minutes: it counts against ``--jobs``). A cell is ready when its
+config exists and, for a warm start, its student's ``model.zip``; the queue is re-read at each dispatch, so cells
+that become ready while it runs join it in seed-major order. No run is started after ``--stop-at`` (UTC, HH:MM)
+or once ``RUNS/STOP`` exists (the runs in progress finish): a queue cut by the clock leaves whole seeds of the
+first tier's ready cells first.
 
 ``evaluate``: links to the finished runs in ``OUT/runs`` and one call of the project's benchmark on held-out
 launches 10000-10099 (``agents.benchmark``, which groups a cell's seeds by folder name, ``<cell>_s<seed>``);
@@ -70,6 +72,16 @@ def cells() -> list[str]:
     return ["_".join(c) for c in product(*FACTORS.values())]
 
 
+BASE_CELL = "da_lag_scratch"
+ONE_AT_A_TIME = (BASE_CELL, "raw_lag_scratch", "fs_lag_scratch", "da_forfeit_scratch", "da_shield_scratch", "da_lag_warm")
+TIERS = (ONE_AT_A_TIME, tuple(c for c in cells() if c not in ONE_AT_A_TIME))
+"""The queue's order: first the base cell (round 5's config) and the five cells that change one factor of it, then
+the rest of the grid; seed-major within a tier. The measured throughput (~540 env steps/s a training, two at a time,
+on a machine at load 7; docs/learning.md round 6) fits ~20 runs of 300k steps in the session, not 54: a seed-major
+pass over all 18 cells would leave one seed a cell and no interval, the first tier gives every level of every factor
+with 3 seeds against the base at equal budget."""
+
+
 def student_of(config: Path) -> Path | None:
     """The warm start's student folder a cell config names (None for a scratch cell)."""
     for line in config.read_text().splitlines():
@@ -95,13 +107,22 @@ def status(run: Path) -> str | None:
         return None
 
 
+def alive(run: Path, logs: Path, within_s: float = 180.0) -> bool:
+    """Whether another process is training ``run`` now: meta.json says running and its log moved lately."""
+    if status(run) != "running":
+        return False
+    files = [logs / f"{run.name}.log", run / "progress.csv", run / "meta.json"]
+    return max((f.stat().st_mtime for f in files if f.exists()), default=0.0) > time.time() - within_s
+
+
 def next_job(runs: Path, seeds: list[int], busy: set[str]) -> tuple[str, int] | None:
-    """The first (cell, seed), seed-major, that is ready, not finished and not running."""
-    for seed in seeds:
-        for cell in cells():
-            name = f"{cell}_s{seed}"
-            if name not in busy and ready(cell) and status(runs / name) != "finished":
-                return cell, seed
+    """The first (cell, seed) of :data:`TIERS`, seed-major within a tier, that is ready, not finished, not running."""
+    for tier in TIERS:
+        for seed in seeds:
+            for cell in tier:
+                name = f"{cell}_s{seed}"
+                if name not in busy and ready(cell) and status(runs / name) != "finished":
+                    return cell, seed
     return None
 
 
@@ -130,17 +151,20 @@ def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | No
     """The queue (see the module docstring); returns when nothing is running and nothing more can start."""
     running: dict[str, subprocess.Popen] = {}
     while True:
+        # a run another runner left training counts against --jobs (and is not started again)
+        foreign = {p.name for p in runs.glob("*_s*") if p.name not in running and alive(p, runs / "logs")}
         for name, proc in list(running.items()):
             if proc.poll() is not None:
                 print(f"{time.strftime('%H:%M:%S', time.gmtime())} end {name} rc={proc.returncode} "
                       f"status={status(runs / name)}", flush=True)
                 del running[name]
         stop = past(stop_at) or (runs / "STOP").exists()
-        job = None if stop or len(running) >= jobs else next_job(runs, seeds, set(running))
+        busy = set(running) | foreign
+        job = None if stop or len(busy) >= jobs else next_job(runs, seeds, busy)
         if job is not None:
             running[f"{job[0]}_s{job[1]}"] = start(*job, runs, steps)
             continue
-        if not running:
+        if not running and not foreign:
             return 0
         time.sleep(poll_s)
 
