@@ -21,9 +21,11 @@ that become ready while it runs join it in seed-major order. No run is started a
 or once ``RUNS/STOP`` exists (the runs in progress finish): a queue cut by the clock leaves whole seeds of the
 first tier's ready cells first.
 
-``evaluate``: links to the finished runs in ``OUT/runs`` and one call of the project's benchmark on held-out
-launches 10000-10099 (``agents.benchmark``, which groups a cell's seeds by folder name, ``<cell>_s<seed>``);
-the baselines (thermostat, robust MPC) are evaluated in the first call only and kept after (``--update --keep``).
+``train --bench OUT`` also evaluates each cell in OUT once all its seeds have finished (one evaluation at a time, in
+a training's slot). ``evaluate``: links to the finished runs in ``OUT/links`` and one call of the project's
+benchmark on held-out launches 10000-10099 (``agents.benchmark``, which groups a cell's seeds by folder name,
+``<cell>_s<seed>``); the baselines (thermostat, robust MPC) are evaluated in the first call only and kept
+after (``--update --keep``).
 
 ``summarise``: the table (per cell the benchmark's IQM over seeds with its 95 % interval, overheated launches,
 paired differences against the thermostat and the robust MPC, CPU per decision) as ``OUT_results.md`` /
@@ -132,10 +134,9 @@ def start(cell: str, seed: int, runs: Path, steps: int) -> subprocess.Popen:
     (runs / "logs").mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, "-m", "agents.train", "--config", str(CONFIGS / f"{cell}.yaml"), "--seed", str(seed),
            "--out", str(runs / name), "--n-timesteps", str(steps), "--progress", "lines", "--verbose", "0", "--force"]
-    env = {**os.environ, **ONE_THREAD, "PYTHONPATH": str(ROOT)}
     log = open(runs / "logs" / f"{name}.log", "w")  # noqa: SIM115  (the child writes it; closed with the child)
     print(f"{time.strftime('%H:%M:%S', time.gmtime())} start {name}", flush=True)
-    return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
+    return subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=log, stderr=subprocess.STDOUT)
 
 
 def past(stop_at: str | None) -> bool:
@@ -147,8 +148,13 @@ def past(stop_at: str | None) -> bool:
     return (now.hour, now.minute) >= (h, m)
 
 
-def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | None, poll_s: float = 10.0) -> int:
-    """The queue (see the module docstring); returns when nothing is running and nothing more can start."""
+def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | None, bench: Path | None = None,
+          poll_s: float = 10.0) -> int:
+    """The queue (see the module docstring); returns when nothing is running and nothing more can start.
+
+    With ``bench``, a cell whose ``seeds`` have all finished is evaluated there (:func:`benchmark_cmd`) as soon
+    as no other evaluation runs; an evaluation takes one of the ``jobs`` slots.
+    """
     running: dict[str, subprocess.Popen] = {}
     while True:
         # a run another runner left training counts against --jobs (and is not started again)
@@ -158,8 +164,16 @@ def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | No
                 print(f"{time.strftime('%H:%M:%S', time.gmtime())} end {name} rc={proc.returncode} "
                       f"status={status(runs / name)}", flush=True)
                 del running[name]
-        stop = past(stop_at) or (runs / "STOP").exists()
         busy = set(running) | foreign
+        cell = None if bench is None or any(n.startswith("eval ") for n in busy) else to_evaluate(runs, bench, seeds)
+        if cell is not None and len(busy) < jobs:
+            (bench / "logs").mkdir(parents=True, exist_ok=True)
+            log = open(bench / "logs" / f"eval_{cell}.log", "w")  # noqa: SIM115  (closed with the child)
+            print(f"{time.strftime('%H:%M:%S', time.gmtime())} start eval {cell}", flush=True)
+            running[f"eval {cell}"] = subprocess.Popen(benchmark_cmd(runs, bench, [cell]), cwd=ROOT, env=_env(),
+                                                       stdout=log, stderr=subprocess.STDOUT)
+            continue
+        stop = past(stop_at) or (runs / "STOP").exists()
         job = None if stop or len(busy) >= jobs else next_job(runs, seeds, busy)
         if job is not None:
             running[f"{job[0]}_s{job[1]}"] = start(*job, runs, steps)
@@ -169,29 +183,59 @@ def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | No
         time.sleep(poll_s)
 
 
+def _env() -> dict[str, str]:
+    return {**os.environ, **ONE_THREAD, "PYTHONPATH": str(ROOT)}
+
+
 def finished_runs(runs: Path) -> list[Path]:
     """The run folders of the cells whose meta.json says finished."""
     names = set(cells())
     return sorted(p for p in runs.glob("*_s*") if p.name.rsplit("_s", 1)[0] in names and status(p) == "finished")
 
 
-def evaluate(runs: Path, out: Path, episodes: int = 100) -> int:
-    """Links to the finished runs, then the benchmark on held-out launches (see the module docstring)."""
-    links = out / "runs"
+def evaluated(bench: Path) -> dict[str, int]:
+    """The cells of ``bench/results.json`` and how many training seeds each was evaluated on."""
+    res = bench / "results.json"
+    rows = json.loads(res.read_text()).get(TASK, {}) if res.exists() else {}
+    return {c: rows[c]["training_seeds"] for c in cells() if c in rows}
+
+
+def to_evaluate(runs: Path, bench: Path, seeds: list[int]) -> str | None:
+    """The first cell whose ``seeds`` have all finished and that ``bench`` holds on fewer seeds."""
+    done = evaluated(bench)
+    for cell in cells():
+        if all(status(runs / f"{cell}_s{s}") == "finished" for s in seeds) and done.get(cell, 0) < len(seeds):
+            return cell
+    return None
+
+
+def benchmark_cmd(runs: Path, out: Path, only: list[str] | None = None, episodes: int = 100) -> list[str]:
+    """The benchmark's command on the finished runs (of the cells ``only``), links to them made in ``OUT/links``.
+
+    The baselines not yet in ``OUT/results.json`` are evaluated (the first call: the thermostat and the robust MPC),
+    then only the thermostat (cheap, the paired differences' reference), the others kept (``--update --keep``),
+    as are the cells this call leaves out.
+    """
+    links = out / "links"
     links.mkdir(parents=True, exist_ok=True)
     for p in links.iterdir():
         p.unlink()
     for run in finished_runs(runs):
-        (links / run.name).symlink_to(run.resolve())
+        if only is None or run.name.rsplit("_s", 1)[0] in only:
+            (links / run.name).symlink_to(run.resolve())
     res = out / "results.json"
     have = json.loads(res.read_text()).get(TASK, {}) if res.exists() else {}
     policies = [b for b in BASELINES if b not in have] or ["thermostat"]
     cmd = [sys.executable, "-m", "agents.benchmark", "--tasks", TASK, "--episodes", str(episodes),
            "--seed-offset", "10000", "--out", str(out), "--runs", str(links), "--policies", *policies]
-    if res.exists():
-        cmd += ["--update", "--keep"]
+    return cmd + (["--update", "--keep"] if res.exists() else [])
+
+
+def evaluate(runs: Path, out: Path, only: list[str] | None = None) -> int:
+    """The benchmark on held-out launches 10000-10099 (:func:`benchmark_cmd`), in the foreground."""
+    cmd = benchmark_cmd(runs, out, only)
     print(" ".join(cmd), flush=True)
-    return subprocess.call(cmd, cwd=ROOT, env={**os.environ, **ONE_THREAD, "PYTHONPATH": str(ROOT)})
+    return subprocess.call(cmd, cwd=ROOT, env=_env())
 
 
 def _iv(d: dict | None, digits: int = 3) -> str:
@@ -322,9 +366,11 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--steps", type=int, default=300_000)
     t.add_argument("--jobs", type=int, default=2)
     t.add_argument("--stop-at", default=None, help="UTC HH:MM after which no run is started")
+    t.add_argument("--bench", default=None, help="evaluate each cell here once all its seeds have finished")
     e = sub.add_parser("evaluate")
     e.add_argument("--runs", required=True)
     e.add_argument("--out", required=True)
+    e.add_argument("--cells", nargs="+", default=None, help="only these cells (the others kept)")
     s = sub.add_parser("summarise")
     s.add_argument("--runs", required=True)
     s.add_argument("--bench", required=True)
@@ -337,9 +383,9 @@ def main(argv: list[str] | None = None) -> int:
             past(a.stop_at)
         except ValueError:
             ap.error(f"--stop-at {a.stop_at!r}: allowed UTC HH:MM")
-        return train(Path(a.runs), a.seeds, a.steps, a.jobs, a.stop_at)
+        return train(Path(a.runs), a.seeds, a.steps, a.jobs, a.stop_at, Path(a.bench) if a.bench else None)
     if a.cmd == "evaluate":
-        return evaluate(Path(a.runs), Path(a.out))
+        return evaluate(Path(a.runs), Path(a.out), a.cells)
     return summarise(Path(a.runs), Path(a.bench), Path(a.out))
 
 
