@@ -156,6 +156,7 @@ def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | No
     as no other evaluation runs; an evaluation takes one of the ``jobs`` slots.
     """
     running: dict[str, subprocess.Popen] = {}
+    failed: set[str] = set()  # not retried by this runner (a failing config would loop)
     while True:
         # a run another runner left training counts against --jobs (and is not started again)
         foreign = {p.name for p in runs.glob("*_s*") if p.name not in running and alive(p, runs / "logs")}
@@ -163,6 +164,8 @@ def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | No
             if proc.poll() is not None:
                 print(f"{time.strftime('%H:%M:%S', time.gmtime())} end {name} rc={proc.returncode} "
                       f"status={status(runs / name)}", flush=True)
+                if not name.startswith("eval ") and status(runs / name) != "finished":
+                    failed.add(name)
                 del running[name]
         busy = set(running) | foreign
         cell = None if bench is None or any(n.startswith("eval ") for n in busy) else to_evaluate(runs, bench, seeds)
@@ -174,7 +177,7 @@ def train(runs: Path, seeds: list[int], steps: int, jobs: int, stop_at: str | No
                                                        stdout=log, stderr=subprocess.STDOUT)
             continue
         stop = past(stop_at) or (runs / "STOP").exists()
-        job = None if stop or len(busy) >= jobs else next_job(runs, seeds, busy)
+        job = None if stop or len(busy) >= jobs else next_job(runs, seeds, busy | failed)
         if job is not None:
             running[f"{job[0]}_s{job[1]}"] = start(*job, runs, steps)
             continue
@@ -312,7 +315,7 @@ def factor_figure(data: dict[str, dict], factor: str, path: Path) -> Path | None
               if any(_cell(factor, lvl, others, c) in data for lvl in FACTORS[factor])]
     if not combos:
         return None
-    fig, axes = plt.subplots(len(CURVE_COLUMNS), len(combos), figsize=(3.6 * len(combos), 6.5), squeeze=False)
+    fig, axes = plt.subplots(len(CURVE_COLUMNS), len(combos), figsize=(max(3.6 * len(combos), 7.0), 6.5), squeeze=False)
     for j, combo in enumerate(combos):
         for i, (column, label) in enumerate(CURVE_COLUMNS.items()):
             ax = axes[i, j]

@@ -47,7 +47,7 @@ def expected(obs: str, safety: str, start: str, shield: dict | None = None) -> d
         wrappers = [_wrapper("configs/ppo/delayed.yaml", "SafetyMarginReward"), *wrappers]
         hp.update(pid_kp=0.0, pid_ki=0.0, pid_kd=0.0)  # the multiplier held at 0
     if safety == "shield":
-        wrappers = [*wrappers, shield]
+        wrappers = [shield, *wrappers]  # first: the shield reads the raw observation (agents.wrappers.GroundShield)
     if wrappers:
         hp["env_wrapper"] = wrappers
     if start == "warm":
