@@ -203,11 +203,19 @@ class PredictiveThermostat(GroundPolicy):
         ps = [c[1]["power_fraction"] for c in view.commands]
         emit = times[:, None] - (2 * np.arange(w.size) + 1)[None, :] * lt
         idx = np.searchsorted(np.asarray(ts), emit, side="right") - 1
-        pv = np.where(idx >= 0, np.asarray(ps + [0.0])[np.maximum(idx, 0)] if ps else p0, p0)
+        pv = np.where(idx >= 0, np.asarray(ps + [0.0])[np.maximum(idx, 0)] if ps else p0, self._launch_light(emit, lt, p0))
         if extra is not None:
             t0, t1, p = extra
             pv = np.where(emit >= t0 - 1e-9, np.where(emit < t1, p, 0.0), pv)
         return pv @ w
+
+    def _launch_light(self, emit: np.ndarray, lt: float, p0: float) -> np.ndarray | float:
+        """The power of light emitted at ground times ``emit`` (s) before the first command: the launch power.
+
+        This model takes the launch light as on for ever (a full cavity at the launch power);
+        :class:`agents.controllers.shield.LaunchLightCavity` starts it one light time before t = 0.
+        """
+        return p0
 
     def controls(self, view: GroundView) -> dict[str, float]:
         st = self.setup
@@ -228,7 +236,9 @@ class PredictiveThermostat(GroundPolicy):
         p_allowed = ((self.target * st.T_limit_K) ** 4 - T_BG_K**4) / self._g
         # future arrivals of this command's light: direct and each echo, over one interval each
         t = view.t_s
-        arr = t + lt + np.concatenate([2 * k * lt + np.linspace(0.0, dt, 3) for k in range(min(self.bounces, 12))])
+        # (2 k lt) + [0, dt/2, dt] per bounce k, as one array (bit for bit the per-bounce linspace's values)
+        echoes = (2 * np.arange(min(self.bounces, 12)) * lt)[:, None] + np.array([0.0, 0.5 * dt, dt])[None, :]
+        arr = t + lt + echoes.reshape(-1)
         base = self._power(view, arr, lt, w, (t, t + dt, 0.0))
         unit = self._power(view, arr, lt, w, (t, t + dt, 1.0)) - base
         room = p_allowed - base
