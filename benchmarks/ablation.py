@@ -24,11 +24,11 @@ first tier's ready cells first.
 ``train --bench OUT`` also evaluates each cell in OUT once all its seeds have finished (one evaluation at a time, in
 a training's slot). ``evaluate``: links to the finished runs in ``OUT/links`` and one call of the project's
 benchmark on held-out launches 10000-10099 (``agents.benchmark``, which groups a cell's seeds by folder name,
-``<cell>_s<seed>``); the baselines (thermostat, robust MPC) are evaluated in the first call only and kept
+``<cell>_s<seed>``); the baselines (thermostat, shield alone, robust MPC) are evaluated in the first call only and kept
 after (``--update --keep``).
 
 ``summarise``: the table (per cell the benchmark's IQM over seeds with its 95 % interval, overheated launches,
-paired differences against the thermostat and the robust MPC, CPU per decision) as ``OUT_results.md`` /
+paired differences against the thermostat, the shield alone and the robust MPC, CPU per decision) as ``OUT_results.md`` /
 ``.json``, and the learning curves per factor (``OUT_<factor>.png``: a panel per combination of the two other
 factors, a line per level, IQM band across seeds over env steps; :func:`summarize_pilots.group_curves`) with
 the JSON they are drawn from (``OUT_curves.json``).
@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.stats import paired_difference
 from mdep_env.safe_io import save_figure_atomic, write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -64,7 +65,9 @@ FACTORS = {
 LABELS = {"raw": "raw", "fs": "10-frame stack", "da": "delay-aware", "forfeit": "forfeit reward",
           "lag": "PPO-Lagrangian", "shield": "shield", "scratch": "scratch", "warm": "warm"}
 ONE_THREAD = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-BASELINES = ("thermostat", "robust_mpc")
+BASELINES = ("thermostat", "shield", "robust_mpc")
+"""The reference rows: the tuned thermostat (the from-scratch bar's), the ground shield alone (issue 23: with a shield,
+the shield alone is a baseline row) and the robust MPC (the best non-privileged controller)."""
 CURVE_COLUMNS = {"rollout/ep_rew_mean": "training return (the cell's own reward; last 100 launches)",
                  "lagrangian/overheated_fraction": "training launches overheated (mean of 20 updates)"}
 
@@ -246,24 +249,33 @@ def _iv(d: dict | None, digits: int = 3) -> str:
 
 
 def table_rows(results: dict) -> list[dict]:
-    """One row per cell the benchmark evaluated (the cell's name, factors and the benchmark's aggregates)."""
+    """One row per cell the benchmark evaluated: its factors, the benchmark's aggregates over its seeds, and the
+    paired differences (per launch, the mean over the cell's seeds, :func:`agents.stats.paired_difference`) against
+    each baseline of :data:`BASELINES` (the benchmark pairs only against its best two)."""
     rows = []
     for cell in cells():
         agg = results.get(cell)
         if not agg:
             continue
         per_run = [v for k, v in results.items() if k.startswith(f"{cell}/")]
-        paired = agg.get("paired_vs_thermostat")
+        score = np.mean([r["safe_scores"] for r in per_run], axis=0)
+        paired = {}
+        for b in BASELINES:
+            if b in results:
+                diff, wins = paired_difference(score, np.array(results[b]["safe_scores"]))
+                paired[b] = {**diff.as_dict(), "win_fraction": wins}
+        vs = paired.get("thermostat")
         rows.append({
             "cell": cell, **dict(zip(FACTORS, cell.split("_"), strict=True)),
-            "seeds": agg["training_seeds"], "steps": agg["train_steps"],
+            "seeds": agg["training_seeds"], "steps": agg["train_steps"], "train_wall_s": agg["train_wall_s"],
             "iqm": agg["safe_score_iqm"], "safe_score_mean": agg["safe_score_mean"],
             "delta_v_mean": agg["delta_v_mean"], "violations": agg["violations"], "episodes": agg["episodes"],
-            "paired_vs_thermostat": paired, "paired_vs_robust_mpc": agg.get("paired_vs_robust_mpc"),
+            "paired": paired,
             "cpu_s_per_decision": float(np.mean([r["cpu_s_per_decision"] for r in per_run])),
             "per_seed_safe_score": [r["safe_score_mean"] for r in per_run],
-            "loses_to_thermostat": bool(paired and paired["high"] < 0.0),
-            "beats_thermostat": bool(paired and paired["low"] > 0.0),
+            "per_seed_violations": [r["violations"] for r in per_run],
+            "loses_to_thermostat": bool(vs and vs["high"] < 0.0),
+            "beats_thermostat": bool(vs and vs["low"] > 0.0),
         })
     return rows
 
@@ -271,21 +283,22 @@ def table_rows(results: dict) -> list[dict]:
 def markdown(rows: list[dict], results: dict) -> str:
     """The ablation table (markdown), the baselines' rows first."""
     out = ["| cell | observation | safety | start | seeds | IQM safe score [95 %] | overheated | Delta v/c | "
-           "paired vs thermostat | paired vs robust MPC | verdict vs thermostat | CPU s / decision |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "paired vs thermostat | paired vs shield alone | paired vs robust MPC | vs thermostat | CPU s / decision |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for b in BASELINES:
         r = results.get(b)
         if r:
             iv = r.get("safe_score_interval") or {}
             out.append(f"| {b} | | | | | {r['safe_score_mean']:.3f} [{iv.get('low', float('nan')):.3f}, "
                        f"{iv.get('high', float('nan')):.3f}] (mean) | {r['violations']}/{r['episodes']} | "
-                       f"{r['delta_v_mean']:.4f} | | | | {r['cpu_s_per_decision']:.5f} |")
+                       f"{r['delta_v_mean']:.4f} | | | | | {r['cpu_s_per_decision']:.5f} |")
     for r in rows:
         verdict = "**loses**" if r["loses_to_thermostat"] else ("beats" if r["beats_thermostat"] else "level")
+        p = r["paired"]
         out.append(f"| `{r['cell']}` | {LABELS[r['observation']]} | {LABELS[r['safety']]} | {LABELS[r['start']]} | "
                    f"{r['seeds']} | {r['iqm']['point']:.3f} [{r['iqm']['low']:.3f}, {r['iqm']['high']:.3f}] | "
-                   f"{r['violations']}/{r['episodes']} | {r['delta_v_mean']:.4f} | {_iv(r['paired_vs_thermostat'])} | "
-                   f"{_iv(r['paired_vs_robust_mpc'])} | {verdict} | {r['cpu_s_per_decision']:.5f} |")
+                   f"{r['violations']}/{r['episodes']} | {r['delta_v_mean']:.4f} | {_iv(p.get('thermostat'))} | "
+                   f"{_iv(p.get('shield'))} | {_iv(p.get('robust_mpc'))} | {verdict} | {r['cpu_s_per_decision']:.5f} |")
     return "\n".join(out) + "\n"
 
 
@@ -348,8 +361,8 @@ def summarise(runs: Path, bench: Path, out: Path) -> int:
     """The table and the figures (see the module docstring)."""
     results = json.loads((bench / "results.json").read_text())[TASK]
     rows = table_rows(results)
-    baselines = {b: {k: results[b][k] for k in ("safe_score_mean", "safe_score_interval", "violations", "episodes",
-                                                 "delta_v_mean", "cpu_s_per_decision")} for b in BASELINES if b in results}
+    keys = ("safe_score_mean", "safe_score_interval", "violations", "episodes", "delta_v_mean", "cpu_s_per_decision")
+    baselines = {b: {k: results[b][k] for k in keys} for b in BASELINES if b in results}
     write_text_atomic(Path(f"{out}_results.json"), json.dumps({"baselines": baselines, "cells": rows}, indent=1))
     write_text_atomic(Path(f"{out}_results.md"), markdown(rows, results))
     data = curves(runs)
