@@ -294,9 +294,12 @@ def markdown(rows: list[dict], results: dict) -> str:
                        f"{r['delta_v_mean']:.4f} | | | | | {r['cpu_s_per_decision']:.5f} |")
     for r in rows:
         verdict = "**loses**" if r["loses_to_thermostat"] else ("beats" if r["beats_thermostat"] else "level")
+        iqm = f"{r['iqm']['point']:.3f} [{r['iqm']['low']:.3f}, {r['iqm']['high']:.3f}]"
+        if r["seeds"] < 3:  # no interval across seeds: the paired one is over the launches of too few seeds
+            iqm, verdict = f"{r['safe_score_mean']:.3f} ({r['seeds']} seed, no interval)", f"{verdict} (1 seed)"
         p = r["paired"]
         out.append(f"| `{r['cell']}` | {LABELS[r['observation']]} | {LABELS[r['safety']]} | {LABELS[r['start']]} | "
-                   f"{r['seeds']} | {r['iqm']['point']:.3f} [{r['iqm']['low']:.3f}, {r['iqm']['high']:.3f}] | "
+                   f"{r['seeds']} | {iqm} | "
                    f"{r['violations']}/{r['episodes']} | {r['delta_v_mean']:.4f} | {_iv(p.get('thermostat'))} | "
                    f"{_iv(p.get('shield'))} | {_iv(p.get('robust_mpc'))} | {verdict} | {r['cpu_s_per_decision']:.5f} |")
     return "\n".join(out) + "\n"
