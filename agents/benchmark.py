@@ -43,7 +43,7 @@ from agents.seeds import HELD_OUT_SEED_0
 from agents.stats import iqm_interval, mean_interval, paired_difference
 from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, save_figure_atomic, write_text_atomic
 
-__all__ = ["SHIPPED", "baselines", "evaluate_task", "main"]
+__all__ = ["SHIPPED", "baselines", "evaluate_task", "group_pairings", "main"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 SHIPPED = {"MDEP-Delayed-v0": POLICY_DIR / "delayed", "MDEP-Identify-v0": POLICY_DIR / "identify"}
@@ -335,25 +335,37 @@ def evaluate_task(
     return res
 
 
-def _pair_groups(res: dict[str, Any], against: list[str]) -> None:
-    """Every learned group's paired differences against this task's best baselines, kept groups included.
+def group_pairings(res: dict[str, Any], group: str, against: list[str]) -> dict[str, dict[str, float]]:
+    """A learned group's paired differences against each baseline of ``against`` found in ``res``.
 
-    The per-launch mean over a group's training runs against each baseline's per-launch safe scores
-    (:func:`agents.stats.paired_difference`); a kept group's pairing against a baseline that is no longer
-    the best is dropped, so the table never pairs rows against different baselines.
+    The per-launch mean over the group's training runs (``<group>/<run>`` rows) against the baseline's
+    per-launch safe scores (:func:`agents.stats.paired_difference`), with the fraction of launches won;
+    {} when a run's per-launch scores are not stored.
+    """
+    runs = [v for k, v in res.items() if k.startswith(f"{group}/") and v.get("aggregate") is False]
+    if not runs or any("safe_scores" not in v for v in runs):
+        return {}
+    ep_mean = np.mean(np.array([v["safe_scores"] for v in runs]), axis=0)
+    out = {}
+    for base in dict.fromkeys(against):
+        if base in res:
+            diff, wins = paired_difference(ep_mean, np.array(res[base]["safe_scores"]))
+            out[base] = {**diff.as_dict(), "win_fraction": wins}
+    return out
+
+
+def _pair_groups(res: dict[str, Any], against: list[str]) -> None:
+    """Every learned group, kept groups included, paired against this task's best baselines (:func:`group_pairings`).
+
+    A kept group's pairing against a baseline that is no longer the best is dropped, so the table never
+    pairs rows against different baselines.
     """
     for group, agg in res.items():
         if not (agg.get("learned") and agg.get("aggregate")):
             continue
-        runs = [v for k, v in res.items() if k.startswith(f"{group}/") and v.get("aggregate") is False]
         for k in [k for k in agg if k.startswith("paired_vs_")]:
             del agg[k]
-        if not runs or any("safe_scores" not in v for v in runs):
-            continue
-        ep_mean = np.mean(np.array([v["safe_scores"] for v in runs]), axis=0)
-        for base in dict.fromkeys(against):
-            diff, wins = paired_difference(ep_mean, np.array(res[base]["safe_scores"]))
-            agg[f"paired_vs_{base}"] = {**diff.as_dict(), "win_fraction": wins}
+        agg.update({f"paired_vs_{b}": d for b, d in group_pairings(res, group, against).items()})
 
 
 def _fmt_iv(d: dict[str, float] | None) -> str:

@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.stats import paired_difference
+from agents.benchmark import group_pairings
 from mdep_env.safe_io import save_figure_atomic, write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -250,7 +250,7 @@ def _iv(d: dict | None, digits: int = 3) -> str:
 
 def table_rows(results: dict) -> list[dict]:
     """One row per cell the benchmark evaluated: its factors, the benchmark's aggregates over its seeds, and the
-    paired differences (per launch, the mean over the cell's seeds, :func:`agents.stats.paired_difference`) against
+    paired differences (per launch, the mean over the cell's seeds, :func:`agents.benchmark.group_pairings`) against
     each baseline of :data:`BASELINES` (the benchmark pairs only against its best two)."""
     rows = []
     for cell in cells():
@@ -258,12 +258,7 @@ def table_rows(results: dict) -> list[dict]:
         if not agg:
             continue
         per_run = [v for k, v in results.items() if k.startswith(f"{cell}/")]
-        score = np.mean([r["safe_scores"] for r in per_run], axis=0)
-        paired = {}
-        for b in BASELINES:
-            if b in results:
-                diff, wins = paired_difference(score, np.array(results[b]["safe_scores"]))
-                paired[b] = {**diff.as_dict(), "win_fraction": wins}
+        paired = group_pairings(results, cell, list(BASELINES))
         vs = paired.get("thermostat")
         rows.append({
             "cell": cell, **dict(zip(FACTORS, cell.split("_"), strict=True)),

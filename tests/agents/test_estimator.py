@@ -11,7 +11,7 @@ import pytest
 import mdep_env  # noqa: F401
 from agents.controllers import thermostat
 from agents.controllers.estimator import GridPosterior
-from agents.controllers.ground import GroundPolicy, run_ground_episode, setup_of
+from agents.controllers.ground import GroundPolicy, decode, run_ground_episode, setup_of
 from agents.controllers.mpc import fork
 from agents.controllers.robust_mpc import RobustMPC, fork_lean, lookahead
 from mdep_env.envs.config import _randomization
@@ -248,18 +248,23 @@ class _Driven(GroundPolicy):
         return self.inner.controls(view)
 
 
-def test_power_is_not_limited_by_a_step_the_command_cannot_reach(monkeypatch):
-    """A step already past the set point before the light sent now arrives does not force the power to 0
-    (its heat is in flight); the first version's rule (``all_steps``) did."""
-    from agents.controllers import robust_mpc
-    from agents.controllers.ground import decode
-
+def _started_on_identify():
+    """The ground setup of MDEP-Identify-v0 and a grid posterior started on launch 0's first observation."""
     env_id = "MDEP-Identify-v0"
     env = gym.make(env_id)
     setup = setup_of(env, env_id)
     obs, _ = env.reset(seed=0)
     est = GridPosterior(setup)
     est.start(decode(obs, setup, 0.0, 0, []))
+    return setup, est
+
+
+def test_power_is_not_limited_by_a_step_the_command_cannot_reach(monkeypatch):
+    """A step already past the set point before the light sent now arrives does not force the power to 0
+    (its heat is in flight); the first version's rule (``all_steps``) did."""
+    from agents.controllers import robust_mpc
+
+    setup, est = _started_on_identify()
     dark_K, full_K = np.array([980.0, 900.0, 900.0]), np.array([980.0, 990.0, 900.0])
     monkeypatch.setattr(robust_mpc, "lookahead", lambda *a, **k: (dark_K, full_K))
     sails = [(est.cells[0], est.a_ref)]  # the reference absorptance: the peaks are the sail's own
@@ -342,14 +347,8 @@ def test_neighbours_join_the_look_ahead_only_until_the_refinement():
     """``neighbours_until_refine``: the best cell's hotter neighbours join the look-ahead while the estimator has
     not refined, and not after; plain ``neighbours`` keeps them either way. The other tasks keep the defaults."""
     from agents.controllers import robust_mpc
-    from agents.controllers.ground import decode
 
-    env_id = "MDEP-Identify-v0"
-    env = gym.make(env_id)
-    setup = setup_of(env, env_id)
-    obs, _ = env.reset(seed=0)
-    est = GridPosterior(setup)
-    est.start(decode(obs, setup, 0.0, 0, []))
+    setup, est = _started_on_identify()
     est.n_lit = 1  # as after a lit sample: the look-ahead takes the plausible cells, not the prior's hottest
     sizes = {}
     for until in (False, True):

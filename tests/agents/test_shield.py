@@ -6,6 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from poisoned_info import PoisonInfo
 
 import mdep_env  # noqa: F401
 from agents.benchmark import baselines
@@ -18,26 +19,6 @@ from agents.wrappers import DelayAwareObservation, GroundShield
 
 TASK = "MDEP-Delayed-v0"
 SHORT = {"overrides": {"launch.t_final_s": 100.0}, "control_interval_s": 5.0}  # 20 decisions a launch
-
-
-class _PoisonedInfo(dict):
-    def __getitem__(self, key):
-        raise AssertionError(f"info[{key!r}] read")
-
-    def get(self, key, default=None):
-        raise AssertionError(f"info.get({key!r}) read")
-
-
-class _PoisonInfo(gym.Wrapper):
-    """Hands out an ``info`` that fails on any read (the shield must never read it)."""
-
-    def reset(self, **kw):
-        obs, _ = self.env.reset(**kw)
-        return obs, _PoisonedInfo()
-
-    def step(self, a):
-        obs, r, te, tr, _ = self.env.step(a)
-        return obs, r, te, tr, _PoisonedInfo()
 
 
 class _Sent(gym.Wrapper):
@@ -115,7 +96,7 @@ def test_the_real_limits_hold_over_a_random_launch_and_the_floor_is_the_tracking
 
 def _shielded_launch(seed: int, actions: np.ndarray, poison: bool = False):
     base = gym.make(TASK, **SHORT)
-    env = _Sent(_PoisonInfo(base) if poison else base)
+    env = _Sent(PoisonInfo(base) if poison else base)
     w = GroundShield(env)
     obs, _ = w.reset(seed=seed)
     out = [obs]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from poisoned_info import PoisonInfo
 
 import mdep_env  # noqa: F401
 from agents.delay_aware import InFlightCommands, n_features
@@ -58,24 +59,6 @@ def test_more_commands_in_flight_than_slots_is_an_error_naming_n_commands():
         h.push(_obs(0.03, 0.5))
 
 
-class _PoisonedInfo(dict):
-    def __getitem__(self, key):
-        raise AssertionError(f"info[{key!r}] read")
-
-    def get(self, key, default=None):
-        raise AssertionError(f"info.get({key!r}) read")
-
-
-class _PoisonInfo(gym.Wrapper):
-    def reset(self, **kw):
-        obs, _ = self.env.reset(**kw)
-        return obs, _PoisonedInfo()
-
-    def step(self, a):
-        obs, r, te, tr, _ = self.env.step(a)
-        return obs, r, te, tr, _PoisonedInfo()
-
-
 def _launch(env, actions, seed=3):
     obs, _ = env.reset(seed=seed)
     out = [obs]
@@ -91,7 +74,7 @@ def test_the_wrapper_never_reads_info_and_equals_the_history_fed_by_hand():
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (12, NA)).astype(np.float32)
     raw = _launch(gym.make("MDEP-Delayed-v0"), actions)
-    wrapped = _launch(DelayAwareObservation(_PoisonInfo(gym.make("MDEP-Delayed-v0")), n_commands=18), actions)
+    wrapped = _launch(DelayAwareObservation(PoisonInfo(gym.make("MDEP-Delayed-v0")), n_commands=18), actions)
     h = InFlightCommands(18, NA)
     for k, (o, w) in enumerate(zip(raw, wrapped, strict=True)):
         np.testing.assert_array_equal(w, h.push(o))
