@@ -224,8 +224,10 @@ class DelayAwareObservation(gym.Wrapper):
 class GroundShield(gym.Wrapper):
     """The ground-view shield (:class:`agents.controllers.shield.ShieldCore`) between the policy and the env.
 
-    Each action's power is cut to the shield's predicted-safe cap and its cut-off raised to the
-    tracking cut-off; the rest of the action is passed on unchanged. The shield reads the raw
+    Each action's power is cut to the shield's predicted-safe cap, its cut-off set to the tracking
+    cut-off and its focus to 1 (``optics="hold"``, the default; ``"pass"``: the cut-off only raised to
+    the floor, the focus passed on; the shield module's docstring says why); the rest of the action is
+    passed on unchanged. The shield reads the raw
     observation and the actions it sent only (``info`` is passed on, never read; it adds
     ``shield_power_cap``, ``shield_cutoff_floor`` and ``shield_shielded`` for logging), so it must be
     the first ``env_wrapper`` (directly on the env): an input wrapper listed after it

@@ -22,14 +22,27 @@ Per decision, :class:`ShieldCore` computes
   threshold at the sail's beta when the light now leaving arrives), so the recycled light is never
   shifted out of the band by a low cut-off.
 
-The command sent is the request with ``power = min(requested, cap)`` and ``cut-off = max(requested,
-floor)``; the focus and every entry the shield does not change are passed on bit for bit.
+The command sent is the request with ``power = min(requested, cap)``, and the optics (``optics``):
+
+* ``"hold"`` (the default): the cut-off at the floor and the focus at 1, whatever was requested. Both
+  models calibrate the sail's heating per unit power on the seen temperature as if every command had
+  been sent at the tracking cut-off and in focus; light sent with recycling off (a cut-off of 1) or
+  defocused heats the sail less than they assume, and the calibration then under-predicts the heat
+  once recycling or focus comes back. Measured: a scripted request of full power with the cut-off at 1
+  (or the focus at 0.7) until 250 s, then at the floor (in focus), overheated 6 of 8 tuning launches
+  0-7 behind ``"pass"`` (up to 1,135 K and 1,356 K), 0 of 8 behind ``"hold"``
+  (``benchmarks/shield_adversary.py``).
+* ``"pass"``: ``cut-off = max(requested, floor)`` and the focus passed on bit for bit: the shield of
+  the ablation's runs (docs/learning.md round 6; their configs say ``optics: pass``), the only one
+  before 2026-12-22's second session.
+
+Every entry the shield does not change is passed on bit for bit.
 
 What it does not guarantee: the cap is a prediction of two simple models, not a proof. On
 MDEP-Delayed-v0 the margin ``target`` was chosen on tuning launches (the rule and its measurements in
 docs/agents.md, "The ground shield"); a sail or a task outside what those launches cover can still
-overheat, and so can a policy that exploits the models' blind spots (a defocused beam, powers that
-the calibration never saw).
+overheat, and so can a policy that exploits the models' remaining blind spots (powers that the
+calibration never saw).
 
 Used three ways, one class: the training wrapper :class:`agents.wrappers.GroundShield`, the run-time
 input of a learned policy trained behind it (:class:`agents.controllers.learned.LearnedPolicy` reads
@@ -39,6 +52,7 @@ requested, the shield alone).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -46,7 +60,10 @@ import numpy as np
 from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView, decode
 from agents.controllers.thermostat import PredictiveThermostat, Thermostat
 
-__all__ = ["SHIELD_NAME", "LaunchLightCavity", "ShieldAlone", "ShieldCore", "shield_of"]
+__all__ = ["OPTICS", "SHIELD_NAME", "LaunchLightCavity", "RequestBehindShield", "ShieldAlone", "ShieldCore", "shield_of"]
+
+OPTICS = ("hold", "pass")
+"""The shield's cut-off and focus modes (:class:`ShieldCore`'s ``optics``)."""
 
 SHIELD_NAME = "GroundShield"
 """The wrapper's class name in a config's ``env_wrapper`` (:func:`shield_of`)."""
@@ -82,6 +99,9 @@ class ShieldCore:
         Largest rise of the cap over the last power sent, per decision (x).
     g_prior : float
         The cavity model's calibration before telemetry (K^4 per unit power fraction).
+    optics : {"hold", "pass"}
+        The cut-off and focus sent: at the floor and 1 (``"hold"``), or as requested with the cut-off at
+        least the floor (``"pass"``); the module's docstring says why the default holds them.
     """
 
     def __init__(
@@ -91,13 +111,18 @@ class ShieldCore:
         p_blind: float = 0.15,
         max_rise: float = 1.5,
         g_prior: float = 1.0e12,
+        optics: str = "hold",
     ) -> None:
         if not (0.0 < target <= 1.0 and margin >= 1.0 and 0.0 <= p_blind <= 1.0 and max_rise >= 1.0 and g_prior > 0.0):
             raise ValueError(
                 f"GroundShield: 0 < target <= 1, margin >= 1, 0 <= p_blind <= 1, max_rise >= 1, g_prior > 0 "
                 f"(got {target}, {margin}, {p_blind}, {max_rise}, {g_prior})"
             )
-        self.kwargs = {"target": target, "margin": margin, "p_blind": p_blind, "max_rise": max_rise, "g_prior": g_prior}
+        if optics not in OPTICS:
+            raise ValueError(f"GroundShield: optics must be one of {', '.join(OPTICS)} (got {optics!r})")
+        self.kwargs = {"target": target, "margin": margin, "p_blind": p_blind, "max_rise": max_rise, "g_prior": g_prior,
+                       "optics": optics}
+        self.optics = optics
         self.law = Thermostat(target=target, margin=margin, p_blind=p_blind, max_rise=max_rise)
         self.cavity = LaunchLightCavity(target=target, margin=margin, g_prior=g_prior)
         self.setup: GroundSetup | None = None
@@ -114,6 +139,7 @@ class ShieldCore:
         names = setup.action_names
         self._i_power = names.index("power_fraction")
         self._i_cut = names.index("cutoff_ratio") if "cutoff_ratio" in names else None
+        self._i_focus = names.index("focus_ratio") if "focus_ratio" in names else None
 
     def limits(self, view: GroundView) -> tuple[float, float]:
         """(power cap, cut-off floor) of this decision."""
@@ -134,11 +160,13 @@ class ShieldCore:
         ctl = dict(req)
         if req["power_fraction"] > cap:
             ctl["power_fraction"] = cap
-        if self._i_cut is not None and req["cutoff_ratio"] < floor:
+        if self._i_cut is not None and (req["cutoff_ratio"] < floor or self.optics == "hold"):
             ctl["cutoff_ratio"] = floor
+        if self._i_focus is not None and self.optics == "hold":
+            ctl["focus_ratio"] = 1.0
         if ctl != req:
             mapped = np.clip(np.asarray(st.to_action(ctl), dtype=np.float32), -1.0, 1.0)
-            for i, key in ((self._i_power, "power_fraction"), (self._i_cut, "cutoff_ratio")):
+            for i, key in ((self._i_power, "power_fraction"), (self._i_cut, "cutoff_ratio"), (self._i_focus, "focus_ratio")):
                 if i is not None and ctl[key] != req[key]:
                     out[i] = mapped[i]
         self.commands.append((t, st.to_controls(out.astype(np.float64))))
@@ -147,7 +175,35 @@ class ShieldCore:
         return out
 
 
-class ShieldAlone(GroundPolicy):
+class RequestBehindShield(GroundPolicy):
+    """A scripted request sent through the shield: ``request(view)`` -> controls (power, cut-off, focus).
+
+    The shield's probes (``benchmarks/shield_adversary.py``) and, with full power asked, its row
+    (:class:`ShieldAlone`).
+    """
+
+    name = "request_behind_shield"
+
+    def __init__(self, request: Callable[[GroundView], dict[str, float]], **shield_kwargs: Any) -> None:
+        super().__init__()
+        self.request = request
+        self.core = ShieldCore(**shield_kwargs)
+
+    def reset(self, setup: GroundSetup | None = None) -> None:
+        super().reset(setup)
+        self.core.reset(self.setup)
+
+    def act(self, view: GroundView) -> np.ndarray:
+        req = np.asarray(self.setup.to_action(self.request(view)))
+        return self.core.project(view.obs, np.clip(req, -1.0, 1.0))
+
+
+def full_power(view: GroundView) -> dict[str, float]:
+    """Full power at the lowest cut-off (the floor sets it), in focus."""
+    return {"power_fraction": 1.0, "cutoff_ratio": 0.0, "focus_ratio": 1.0}
+
+
+class ShieldAlone(RequestBehindShield):
     """The shield alone as a controller: full power requested at the tracking cut-off, projected by the shield.
 
     Full power is asked every decision (the cut-off request is the lowest, so the floor sets it): the
@@ -157,16 +213,7 @@ class ShieldAlone(GroundPolicy):
     name = "shield"
 
     def __init__(self, **shield_kwargs: Any) -> None:
-        super().__init__()
-        self.core = ShieldCore(**shield_kwargs)
-
-    def reset(self, setup: GroundSetup | None = None) -> None:
-        super().reset(setup)
-        self.core.reset(self.setup)
-
-    def act(self, view: GroundView) -> np.ndarray:
-        req = np.asarray(self.setup.to_action({"power_fraction": 1.0, "cutoff_ratio": 0.0, "focus_ratio": 1.0}))
-        return self.core.project(view.obs, np.clip(req, -1.0, 1.0))
+        super().__init__(full_power, **shield_kwargs)
 
 
 def shield_of(config: dict) -> dict[str, Any] | None:

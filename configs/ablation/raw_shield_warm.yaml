@@ -1,5 +1,5 @@
 # Ablation cell raw_shield_warm (issue 23, docs/learning.md round 6): MDEP-Delayed-v0, the raw 20-entry observation (no input wrapper);
-# safety: the ground-view shield (agents.wrappers.GroundShield, its defaults: target 0.925 T_limit; first, on the raw observation) with the forfeit reward; the multiplier held at 0;
+# safety: the ground-view shield (agents.wrappers.GroundShield, target 0.925 T_limit, optics pass; first, on the raw observation) with the forfeit reward; the multiplier held at 0;
 # start: warm-started from the DAgger student of the robust MPC on the same input (schedule of configs/ppo_lagrangian/delayed_warm_start_quiet_cutoff.yaml; norm_reward false, which warm starts need).
 # Everything else is configs/ppo_lagrangian/delayed_pid_overheat10.yaml (tests/agents/test_ablation_configs.py checks it).
 #   python -m agents.train --config configs/ablation/raw_shield_warm.yaml --seed 0 \
@@ -33,7 +33,7 @@ MDEP-Delayed-v0:
   action_log_std_init: [-3.0, -5.0, -5.0]   # power std 0.05 (0.025 in power fraction); the cut-off and focus barely explore
   action_mean_init: [-0.7, 0.0, 0.0]        # first launches at power 0.15 (half power overheats most launches), cut-off 0.65, focus 1
   env_wrapper:
-    - agents.wrappers.GroundShield: {}
+    - agents.wrappers.GroundShield: {optics: pass}   # the shield the ablation ran behind (its default then)
     - agents.wrappers.SafetyMarginReward:
         penalty: 20.0
         margin: 0.98

@@ -75,6 +75,7 @@ def test_a_cell_differs_from_the_base_only_in_what_its_cell_changes(path: Path) 
     shield = None
     if safety == "shield":
         (shield,) = [w for w in cfg[TASK]["env_wrapper"] if next(iter(w)).endswith(".GroundShield")]
+        assert next(iter(shield.values())) == {"optics": "pass"}  # the shield the ablation's runs were trained behind
     assert cfg == expected(obs, safety, start, shield)
     env_id, hp, agent = load_config(path)  # the project's checks: keys, values, literals
     assert env_id == TASK and agent["algo"] == "ppo_lagrangian"

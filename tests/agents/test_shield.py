@@ -12,7 +12,7 @@ import mdep_env  # noqa: F401
 from agents.benchmark import baselines
 from agents.controllers.ground import run_ground_episode, setup_of
 from agents.controllers.learned import LearnedPolicy
-from agents.controllers.shield import ShieldAlone, ShieldCore, shield_of
+from agents.controllers.shield import RequestBehindShield, ShieldAlone, ShieldCore, shield_of
 from agents.train import train
 from agents.train_config import make_wrapper, wrapper_spec
 from agents.wrappers import DelayAwareObservation, GroundShield
@@ -33,10 +33,10 @@ class _Sent(gym.Wrapper):
         return self.env.step(a)
 
 
-def _core_at_reset(seed: int = 3) -> tuple[ShieldCore, np.ndarray, gym.Env]:
+def _core_at_reset(seed: int = 3, optics: str = "pass") -> tuple[ShieldCore, np.ndarray, gym.Env]:
     env = gym.make(TASK)
     obs, _ = env.reset(seed=seed)
-    core = ShieldCore()
+    core = ShieldCore(optics=optics)
     core.reset(setup_of(env, TASK))
     return core, obs, env
 
@@ -75,9 +75,34 @@ def test_a_cut_off_below_the_floor_is_raised_to_it():
     np.testing.assert_array_equal(out[[0, 2]], a[[0, 2]])
 
 
+def test_holding_the_optics_sends_the_floor_and_the_focus_whatever_was_asked():
+    core, obs, _ = _core_at_reset(optics="hold")
+    core.limits = lambda view: (0.3, 0.55)
+    a = _action(core, power_fraction=0.1, cutoff_ratio=0.9, focus_ratio=0.8)
+    c = core.setup.to_controls(core.project(obs, a).astype(np.float64))
+    assert c["power_fraction"] == pytest.approx(0.1, abs=1e-6)  # a power below the cap is still the policy's
+    assert c["cutoff_ratio"] == pytest.approx(0.55, abs=1e-6)
+    assert c["focus_ratio"] == pytest.approx(1.0, abs=1e-6)
+    assert core.last["shielded"] == 1.0
+    assert ShieldCore().optics == "hold"
+    with pytest.raises(ValueError, match="optics must be one of hold, pass"):
+        ShieldCore(optics="free")
+
+
+@pytest.mark.parametrize(("optics", "overheats"), [("pass", True), ("hold", False)])
+def test_recycling_switched_on_late_overheats_the_shield_that_passes_the_cut_off(optics, overheats):
+    # recycling off (cut-off 1) for 250 s calibrates both models on a sail heated by one pass of the light;
+    # once the floor lets the echoes back, the calibration under-predicts the heat (tuning launch 0: 1049 K)
+    def request(view):
+        return {"power_fraction": 1.0, "cutoff_ratio": 1.0 if view.step < 50 else 0.0, "focus_ratio": 1.0}
+
+    rec = run_ground_episode(gym.make(TASK), RequestBehindShield(request, optics=optics), 0, TASK)
+    assert rec.violation is overheats
+
+
 def test_the_real_limits_hold_over_a_random_launch_and_the_floor_is_the_tracking_cut_off():
     env = _Sent(gym.make(TASK, **SHORT))
-    w = GroundShield(env)
+    w = GroundShield(env, optics="pass")
     rng = np.random.default_rng(1)
     w.reset(seed=5)
     shielded = []
