@@ -6,7 +6,8 @@ user cache folder; ``NUMBA_CACHE_DIR`` moves it (numba's own setting). A later p
 cache in about a second. :func:`compile_notice` prints one line to stderr when the cache for the
 compiled function it guards is missing or stale (the first run, or a changed source); it looks
 once per process and function (later calls cost a set lookup). While it compiles, Python's cyclic
-garbage collector is paused, and numba's compile-option records compare faster (:func:`quick_flags`).
+garbage collector is paused and numba's compiler takes two shortcuts
+(:func:`mdep_env.physics.quick_compile.quick_compile`).
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ from contextlib import contextmanager
 from typing import Any
 
 import numba
-from numba.core import targetconfig
 
-__all__ = ["cache_dir", "compile_notice", "is_cached", "quick_flags"]
+from mdep_env.physics.quick_compile import quick_compile
+
+__all__ = ["cache_dir", "compile_notice", "is_cached"]
 
 _CHECKED: set[str] = set()  # functions whose cache was looked at in this process
 
@@ -47,72 +49,6 @@ def is_cached(func: Any) -> bool:
         return False
 
 
-def _values(self: Any) -> dict[str, Any]:
-    """``TargetConfig.values``: every option's value, the default where unset (read from the dict, not
-    through one property per option)."""
-    explicit = self._values
-    return {k: explicit.get(k, option.default) for k, option in self.options.items()}
-
-
-def _explicit(self: Any) -> dict[str, Any]:
-    """The options set to something other than their default: equal for two records of one class exactly
-    when their :func:`_values` are."""
-    return {k: v for k, v in self._values.items() if v != self.options[k].default}
-
-
-def _eq(self: Any, other: Any) -> Any:
-    """``TargetConfig.__eq__`` (equal values of every option), without building the records' full dicts."""
-    if self is other:
-        return True
-    if not isinstance(other, targetconfig.TargetConfig):
-        return NotImplemented
-    if type(self) is type(other):
-        return self._values == other._values or _explicit(self) == _explicit(other)
-    return _values(self) == _values(other)
-
-
-def _hash(self: Any) -> int:
-    """``TargetConfig.__hash__``: numba's hashes the sorted option names (the sorted keys of ``values()``)."""
-    return hash(tuple(sorted(self.options)))
-
-
-_QUICK = {"values": _values, "__eq__": _eq, "__hash__": _hash}
-_ORIGINAL = {name: targetconfig.TargetConfig.__dict__.get(name) for name in _QUICK}
-_QUICK_DEPTH = [0]
-
-
-@contextmanager
-def quick_flags():
-    """numba's compile-option records (``numba.core.targetconfig.TargetConfig``, the ``Flags`` of each
-    compile) compared and hashed by the same rules, faster, while the block runs; numba's own after.
-
-    numba keys its cache of each overload's implementation by the compile's ``Flags``, and every
-    resolution of an operator (``getitem``, ``mul``, ...) tries each of its overloads against that
-    cache: about 250,000 ``Flags.values()`` calls in a cold ``gym.make``, each reading its 22 options
-    through one property apiece, were ~12 s of a ~33 s compile (``benchmarks/bench_first_run.py``).
-    The replacements return what numba's would: ``values`` reads the same dict with the same defaults,
-    ``__eq__`` compares the options that differ from their defaults (equal exactly when every option's
-    value is; a record of another class compares in full), ``__hash__`` is numba's (the sorted option
-    names). Applied only if numba's class still has the three methods and the ``_values``/``options``
-    it is built on; nested blocks restore once, at the outermost exit.
-    """
-    usable = all(_ORIGINAL.values()) and "_values" in getattr(targetconfig.TargetConfig, "__slots__", ())
-    if not usable:
-        yield
-        return
-    if _QUICK_DEPTH[0] == 0:
-        for name, fn in _QUICK.items():
-            setattr(targetconfig.TargetConfig, name, fn)
-    _QUICK_DEPTH[0] += 1
-    try:
-        yield
-    finally:
-        _QUICK_DEPTH[0] -= 1
-        if _QUICK_DEPTH[0] == 0:
-            for name, fn in _ORIGINAL.items():
-                setattr(targetconfig.TargetConfig, name, fn)
-
-
 @contextmanager
 def compile_notice(func: Any, what: str, about: str):
     """Print one line if ``func`` is not cached yet: ``what`` is being compiled, first run only, ``about`` long."""
@@ -132,7 +68,7 @@ def compile_notice(func: Any, what: str, about: str):
     paused = gc.isenabled()
     gc.disable()
     try:
-        with quick_flags():
+        with quick_compile():
             yield
     finally:
         if paused:
