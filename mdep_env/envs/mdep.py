@@ -33,7 +33,7 @@ from mdep_env.envs.ids import ENV_IDS
 from mdep_env.envs.layout import HEAD, N_HEAD
 from mdep_env.envs.observation import assemble, bin_power, normalisers
 from mdep_env.physics.budget import max_reflectance
-from mdep_env.physics.cavity import Simulator, sail_mirror
+from mdep_env.physics.cavity import Simulator, kernel_compile_notice, sail_mirror
 from mdep_env.scenario import SCHEMA, Scenario, ScenarioError, build_scenario, short_repr
 
 __all__ = [
@@ -333,9 +333,11 @@ class MDEPEnv(gym.Env):
     def _init_physics(self, s: Scenario, opt: dict[str, Any]) -> None:
         """The thermal model and the nominal simulator; the randomisation box checked against the solver budget."""
         # with delayed telemetry the simulator records every node: the ground sees those
-        self._th = _thermal(s)
         self._record = "spectrum" if opt["telemetry_delay"] else None
-        self._base_sim = self._make_sim(s, self._th, record=self._record)
+        # a cold cache's one line before the thermal model's kernels compile too (and its shortcuts for them)
+        with kernel_compile_notice():
+            self._th = _thermal(s)
+            self._base_sim = self._make_sim(s, self._th, record=self._record)
         self._sim = self._base_sim
         # no reset may draw past the solver budget: the whole box of draws is checked now
         self._checked_rand: dict[str, tuple[str, float, float]] | None = None

@@ -18,9 +18,11 @@ import numba
 
 from mdep_env.core.mirrors import mirror_ra
 from mdep_env.physics.diffraction import f_down, f_up
+from mdep_env.physics.kernel.layout import PIECE
 
 __all__ = ["f_down_called", "f_up_called", "mirror_ra_called"]
 
-mirror_ra_called = numba.njit(mirror_ra.py_func)
-f_up_called = numba.njit(f_up.py_func)
-f_down_called = numba.njit(f_down.py_func)
+_CALLED = {k: v for k, v in PIECE.items() if k != "cache"}  # the kernel's pieces' options, not cached
+mirror_ra_called = numba.njit(**_CALLED)(mirror_ra.py_func)
+f_up_called = numba.njit(**_CALLED)(f_up.py_func)
+f_down_called = numba.njit(**_CALLED)(f_down.py_func)

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from mdep_env.physics.kernel.called import mirror_ra_called
-from mdep_env.physics.kernel.layout import COMPILED_ONLY, INSIDE, P_B, S_FRHEAD, S_NFR
+from mdep_env.physics.kernel.layout import INSIDE, P_B, PIECE, S_FRHEAD, S_NFR
 from mdep_env.physics.kernel.tableau import GL_W, GL_X
 
 
@@ -44,7 +44,7 @@ def lagrange4_slope(x0, x1, x2, x3, x):
             (d1 * d2 + d0 * d2 + d0 * d1) / ((x3 - x0) * (x3 - x1) * (x3 - x2)))
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def find_piece(x, side, keys, npc, hint):
     """Index of the piece whose key range [keys[j,0], keys[j,3]] holds ``x``.
 
@@ -76,7 +76,7 @@ def find_piece(x, side, keys, npc, hint):
     return lo
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def control_index(g, side, ctrl_g, nctrl):
     """Index of the control segment that holds ground time ``g``."""
     lo, hi = 0, nctrl - 1
@@ -95,7 +95,7 @@ def piece_value(wts, pc, j, m):
     return wts[0] * pc[j, m, 0] + wts[1] * pc[j, m, 1] + wts[2] * pc[j, m, 2] + wts[3] * pc[j, m, 3]
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     """Lab frequency of ground-arrival component ``m`` at ground time ``g`` (-1 if absent)."""
     j = find_piece(g, side, pc_g, npc, hint[0])
@@ -104,7 +104,7 @@ def lookup_W(g, side, m, pc_g, pc_n, pc_W, npc, hint):
     return piece_value(lagrange4(pc_g[j, 0], pc_g[j, 1], pc_g[j, 2], pc_g[j, 3], g), pc_W, j, m)
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def piece_integral(pg, vals, a, b):
     """Integral over ground time [a, b] of the cubic through (pg[k], vals[k]) (5-point Gauss)."""
     if b <= a:
@@ -139,7 +139,7 @@ def insert_front(g, jlo, fr_g, fr_j, st):
     st[S_NFR] = n + 1
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def tail_index(pc_n, pc_tl, npc):
     """The component index at the sail of the lumped tail in the newest piece (a large number if none)."""
     if npc > 0 and pc_tl[npc - 1] == 1:

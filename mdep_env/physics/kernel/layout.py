@@ -125,7 +125,11 @@ PIECE = {"cache": True, "nogil": True, "_nrt": False, **COMPILED_ONLY}
 """numba options of the stepper's pieces that do real work (they call the right-hand side or scan the
 history): compiled once each and called, from compiled code only. They allocate nothing, so they run
 without reference counting (of their ~20 array arguments each); the scratch is the caller's
-(``step.new_scratch``)."""
+(``step.new_scratch``). Every kernel function only compiled code calls has these options (the
+right-hand side, the limits, the history's look-ups, the lumped tail, ``called``'s copies): numba
+compiles an overload a function uses (``max``, ``min``, ...) once per set of compile options, and
+five sets compiled ``max``/``min``'s implementation 21 times in a cold make
+(``benchmarks/bench_first_run.py --profile``)."""
 SMALL_PIECE = {"cache": True, "nogil": True, "_nrt": False, "inline": "always"}
 """numba options of the small pieces, inlined where they are called: a call passes every array of its
 bundles (~10 machine words an array), which for a piece of a few lines costs more than its work

@@ -15,7 +15,6 @@ import numba
 from mdep_env.physics.kernel.called import f_up_called, mirror_ra_called
 from mdep_env.physics.kernel.history import find_piece, lagrange4, lagrange4_slope, lookup_W, piece_value
 from mdep_env.physics.kernel.layout import (
-    COMPILED_ONLY,
     EPS_SIDE,
     I_ARR,
     IB,
@@ -30,6 +29,7 @@ from mdep_env.physics.kernel.layout import (
     P_HMAX,
     P_PHI,
     P_RTOL,
+    PIECE,
     RIGHT,
     S_FRHEAD,
     S_H,
@@ -42,7 +42,7 @@ from mdep_env.physics.kernel.tableau import kink_quadrature_error
 SNAP_MIN = 0.7  # end a step on a history piece boundary if that keeps >= 70 % of it (smaller: the grid never coarsens)
 
 
-@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def kink_stop(v, h, y, n0, rtol, par, ctrl, ci, sk, sp, stab, gk, gp, gtab, pc_g, pc_n, pc_X, pc_Y, pc_W, npc, hint, bst,
               nbst):
     """The step (s) from ``v`` to the first history kink inside [v, v + h] the step must not straddle.
@@ -112,7 +112,7 @@ def snap_to_piece(v, h, pc_g, npc, hint):
     return h
 
 
-@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def ground_edge_stop(v, h, stop, stop_g, n0, ci, ctrl, mir, hist, npc, hint):
     """The first crossing of M_DE's band edge (with the cut-off in force) by a component in [v, v + h].
 
@@ -160,7 +160,7 @@ def ground_edge_stop(v, h, stop, stop_g, n0, ci, ctrl, mir, hist, npc, hint):
     return h, stop, stop_g, edge_j
 
 
-@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def step_limits(v, y, st, n0, ci, par, ctrl, nctrl, mir, hist, fronts, npc, hint, bst, nbst, ground_band):
     """The longest step from ``v`` (s of ground time) the events allow, and the event it ends on.
 

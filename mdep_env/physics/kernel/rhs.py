@@ -18,7 +18,6 @@ from mdep_env.physics.diffraction import f_down, f_up
 from mdep_env.physics.kernel.called import f_down_called, f_up_called, mirror_ra_called
 from mdep_env.physics.kernel.history import control_index, find_piece, lagrange4
 from mdep_env.physics.kernel.layout import (
-    COMPILED_ONLY,
     EPS_SIDE,
     I_ABS,
     I_ARR,
@@ -41,10 +40,11 @@ from mdep_env.physics.kernel.layout import (
     P_PHI,
     P_RTOL,
     P_WL,
+    PIECE,
 )
 
 
-@numba.njit(cache=True, _nrt=False, **COMPILED_ONLY)  # allocates nothing: no reference counting of its array arguments
+@numba.njit(**PIECE)  # allocates nothing: no reference counting of its array arguments
 def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
              pc_g, pc_t, pc_n, pc_X, pc_Y, pc_W, pc_lo, pc_hi, pc_tl, npc, hint, dy, want, slot, smp, aux, bst, nbst):
     """Right-hand side d/dv of the state at ground time ``v`` with the sail at (q, beta).
@@ -200,7 +200,7 @@ def evaluate(v, q, beta, side, ci, par, ctrl, nctrl, sk, sp, stab, gk, gp, gtab,
     return ncomp
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def responses_alike(w1, w2, sD, q, focus, scut, par, sk, sp, stab, gk, gp, gtab, tol):
     """True if light of lab frequencies ``w1`` and ``w2`` (rad/s, on its way to M_DE) is treated alike.
 

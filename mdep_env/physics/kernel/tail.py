@@ -10,13 +10,13 @@ import math
 import numba
 
 from mdep_env.core.constants import C_M_S as C
-from mdep_env.physics.kernel.layout import COMPILED_ONLY, P_B, P_DOPP, P_PTOL, P_RTOL, P_TF, S_NMERGE
+from mdep_env.physics.kernel.layout import P_B, P_DOPP, P_PTOL, P_RTOL, P_TF, PIECE, S_NMERGE
 from mdep_env.physics.kernel.rhs import responses_alike
 
 LUMP_PAYS = 4.0  # lump only components whose power outlives merge_after round trips this many times over
 
 
-@numba.njit(cache=True, **COMPILED_ONLY)
+@numba.njit(**PIECE)
 def lump_tail(npc, n, mcap, target, sst, scut_ratio, focus, par, sk, sp, stab, gk, gp, gtab, pc_X, pc_Y, pc_W,
               pc_lo, pc_hi, st):
     """Lump the newest slots of piece ``npc`` (``n`` of them) into one tail, down to ``mcap`` slots.
