@@ -19,8 +19,11 @@ cold and warm times of each and the ratio of this tree's cold make to the other'
 load average is printed: compile time is CPU time, so concurrent jobs stretch both trees alike.
 ``--profile`` prints, for a cold make in this tree (then ``reset`` and one step; with ``--batched``
 also ``gym.make_vec(id, num_envs=4)``, its reset and a step), the thread CPU time numba spent on each
-function, exclusive of the functions it compiled inside (numba's event API: compile and pass events),
-largest first, the passes' totals, and the functions compiled more than once; with ``--llvm`` also
+function, exclusive of the functions it compiled inside (numba's event API: compile and pass events;
+a pass's time is the function's whose compile holds it), split into type inference and lowering
+(LLVM's optimisation and machine code included), largest first, the passes' totals, the functions
+compiled more than once and the number of function-type resolutions asked of numba's typing
+context (``a[i]``, ``x * y``, calls); with ``--llvm`` also
 LLVM's time per compiled library (numba links every callee's code into its caller's library and
 optimises the whole again, so a deep call tree is optimised once per level).
 """
@@ -79,6 +82,13 @@ if sys.argv[4] == "1":  # time numba's LLVM work per compiled library (numba.cor
     timed(codegen.CPUCodeLibrary, "_optimize_functions", "function passes")
     timed(codegen.CPUCodeLibrary, "_optimize_final_module", "module passes")
     timed(codegen.JITCodeLibrary, "_finalize_specific", "machine code")
+from numba.core.typing.context import BaseContext as _Ctx
+RES = [0]  # function-type resolutions asked of numba's typing context (a[i], x * y, calls), counted
+_resolve = _Ctx.resolve_function_type
+def _counted(self, *a, **k):
+    RES[0] += 1
+    return _resolve(self, *a, **k)
+_Ctx.resolve_function_type = _counted  # (above numba's Function.get_call_type, which quick_compile replaces)
 import gymnasium as gym
 import mdep_env
 def phase(name, make):
@@ -89,6 +99,7 @@ def phase(name, make):
     report(name, cpu() - c0, BUF[n0:])
 def report(name, cpu_s, buf):
     stack, own, passes, count = [], defaultdict(float), defaultdict(float), defaultdict(int)
+    split = defaultdict(lambda: [0.0, 0.0])  # function -> [type inference, lowering] s
     for ts, e in buf:
         if e.is_start:
             if e.kind == "numba:compile":
@@ -103,15 +114,22 @@ def report(name, cpu_s, buf):
         if stack:
             stack[-1][3] += ts - t0
         if kind == "numba:compile":
-            own[key] += ts - t0 - inner
-        else:  # a pass named "<pass> [<function>]": its time is the function's
-            fn = key.rsplit("[", 1)[-1].rstrip("]")
-            fn = next((k for k in count if k.endswith("." + fn)), fn)
-            own[fn] += ts - t0 - inner
-            passes[key.split(" [")[0]] += ts - t0 - inner
-    print(f"{name}: process CPU {cpu_s:.1f} s, {sum(count.values())} compilations, numba's share {sum(own.values()):.1f} s")
+            continue
+        # a pass's exclusive time is the function's whose compile holds it (the innermost on the stack)
+        fn = next((s[1] for s in reversed(stack) if s[0] == "numba:compile"), key)
+        pname = key.split(" [")[0]
+        own[fn] += ts - t0 - inner
+        passes[pname] += ts - t0 - inner
+        if pname == "nopython_type_inference":
+            split[fn][0] += ts - t0 - inner
+        elif pname == "native_lowering":
+            split[fn][1] += ts - t0 - inner
+    print(f"{name}: process CPU {cpu_s:.1f} s, {sum(count.values())} compilations, numba's share {sum(own.values()):.1f} s"
+          f"; function-type resolutions {RES[0]}")
     for key, t in sorted(own.items(), key=lambda kv: -kv[1])[:int(sys.argv[3])]:
-        print(f"  {t:6.2f} s  {key}" + (f"  (x{count[key]})" if count[key] > 1 else ""))
+        ti, lo = split[key]
+        print(f"  {t:6.2f} s  {key}  (typing {ti:.2f}, lowering with LLVM {lo:.2f})"
+              + (f"  (x{count[key]})" if count[key] > 1 else ""))
     print("  passes: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(passes.items(), key=lambda kv: -kv[1])[:6]))
     if LLVM:
         rows = sorted(LLVM.items(), key=lambda kv: -sum(kv[1].values()))
@@ -119,6 +137,7 @@ def report(name, cpu_s, buf):
         for lib, d in rows[:8]:
             print(f"    {sum(d.values()):5.2f} s  {lib}  (" + ", ".join(f"{k} {v:.2f}" for k, v in d.items()) + ")")
         LLVM.clear()
+    RES[0] = 0
 phase(f"gym.make({sys.argv[1]!r})", lambda: gym.make(sys.argv[1]))
 if sys.argv[2] == "1":
     phase(f"gym.make_vec({sys.argv[1]!r}, num_envs=4)", lambda: gym.make_vec(sys.argv[1], num_envs=4))

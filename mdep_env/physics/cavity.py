@@ -52,9 +52,10 @@ from mdep_env.scenario import Scenario, load_scenario
 
 RECORD_LEVELS = {None: 0, "none": 0, "nodes": 1, "spectrum": 2}
 
-KERNEL_COMPILE_ABOUT = "30 s-1 min"
-"""How long the kernel's first compile takes on 2 cores: 27-28 s of CPU (the quiet machine's wall time; up to a third
-more under load), 34-40 s of wall time with the cores busy (``benchmarks/bench_first_run.py``, 2026-12-22)."""
+KERNEL_COMPILE_ABOUT = "20-40 s"
+"""How long the kernel's first compile takes on 2 cores: 19-29 s of CPU (the quiet machine's wall time; the more, the
+busier the other core), 21-34 s of wall time with other jobs on the cores (``benchmarks/bench_first_run.py``,
+2026-12-22, docs/speed.md "The first run")."""
 
 
 def kernel_compile_notice():
