@@ -5,6 +5,7 @@
     python benchmarks/bench_first_run.py --profile                               # this tree: compile time per function
     python benchmarks/bench_first_run.py --baseline ../before --cache-root /work/runs/me   # caches kept there
     python benchmarks/bench_first_run.py --baseline ../before --also ../variant  # a third tree, same rounds
+    python benchmarks/bench_first_run.py --baseline ../before --vec 4            # gym.make_vec + reset + step
 
 Each measurement is a fresh ``python -c`` process with ``PYTHONPATH`` set to its tree and
 ``NUMBA_CACHE_DIR`` an empty folder (a temporary one, or a new ``ncache_<n>`` under ``--cache-root``;
@@ -50,7 +51,12 @@ def cpu():
 t0, c0 = time.perf_counter(), cpu()
 import gymnasium as gym
 import mdep_env
-env = gym.make(sys.argv[1])
+if int(sys.argv[2]) > 0:  # the batched env: make_vec, reset and one step (its step compiles on first use)
+    env = gym.make_vec(sys.argv[1], num_envs=int(sys.argv[2]))
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+else:
+    env = gym.make(sys.argv[1])
 print(json.dumps({"make_s": time.perf_counter() - t0, "cpu_s": cpu() - c0, "module": mdep_env.__file__}))
 """
 
@@ -144,9 +150,9 @@ if sys.argv[2] == "1":
 """
 
 
-def make(tree: Path, env_id: str, cache: str) -> tuple[dict, str]:
+def make(tree: Path, env_id: str, cache: str, vec: int = 0) -> tuple[dict, str]:
     env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_CACHE_DIR": cache}
-    out = subprocess.run([sys.executable, "-c", _MAKE, env_id], env=env, cwd=tree, check=True,
+    out = subprocess.run([sys.executable, "-c", _MAKE, env_id, str(vec)], env=env, cwd=tree, check=True,
                          capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1]), out.stderr.strip()
 
@@ -172,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="a further tree to measure in the same rounds (repeatable; e.g. a variant of this one)")
     p.add_argument("--ids", default="MDEP-Delayed-v0")
     p.add_argument("--rounds", type=int, default=1)
+    p.add_argument("--vec", type=int, default=0,
+                   help="time gym.make_vec(id, num_envs=VEC), its reset and one step instead of gym.make (the batched env)")
     p.add_argument("--profile", action="store_true")
     p.add_argument("--batched", action="store_true", help="with --profile: also the batched env (make_vec)")
     p.add_argument("--top", type=int, default=25, help="with --profile: functions listed")
@@ -200,8 +208,8 @@ def main(argv: list[str] | None = None) -> int:
         for r in range(args.rounds):
             for name in list(trees) if r % 2 == 0 else list(trees)[::-1]:
                 with fresh_cache(args.cache_root) as cache:
-                    cold, said = make(trees[name], env_id, cache)
-                    warm, _ = make(trees[name], env_id, cache)
+                    cold, said = make(trees[name], env_id, cache, args.vec)
+                    warm, _ = make(trees[name], env_id, cache, args.vec)
                 res[name].append((cold["make_s"], warm["make_s"], cold["cpu_s"], warm["cpu_s"]))
                 print(f"  {env_id} round {r} {name:8s} cold {cold['make_s']:6.1f} s wall, {cold['cpu_s']:6.1f} s CPU; "
                       f"second process {warm['make_s']:5.1f} s wall, {warm['cpu_s']:5.1f} s CPU ({cold['module']}; "
@@ -210,7 +218,8 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"      stderr: {line}")
         for name, x in res.items():
             med = [sorted(col)[len(col) // 2] for col in zip(*x, strict=True)]
-            line = (f"{env_id}: {name:8s} cold gym.make {med[0]:6.1f} s wall, {med[2]:6.1f} s CPU; second process "
+            what = f"make_vec x{args.vec}" if args.vec else "gym.make"
+            line = (f"{env_id}: {name:8s} cold {what} {med[0]:6.1f} s wall, {med[2]:6.1f} s CPU; second process "
                     f"{med[1]:5.1f} s wall, {med[3]:5.1f} s CPU (medians)")
             if name != "baseline" and "baseline" in res:
                 ratios = sorted(a[2] / b[2] for a, b in zip(x, res["baseline"], strict=True))
