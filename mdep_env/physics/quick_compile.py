@@ -29,6 +29,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
+import numba
 from numba.core import targetconfig
 from numba.core.target_extension import get_local_target
 from numba.core.types import functions
@@ -90,12 +91,17 @@ _QUICK = ((targetconfig.TargetConfig, "values", _values), (targetconfig.TargetCo
           (targetconfig.TargetConfig, "__hash__", _hash), (functions.Function, "get_call_type", _memo_get_call_type))
 _ORIGINAL = [(cls, name, cls.__dict__.get(name)) for cls, name, _fn in _QUICK]
 _DEPTH = [0]
+VERIFIED = ("0.68.",)
+"""The numba releases whose compiled kernel was checked equal with and without the shortcuts
+(``tests/physics/test_quick_compile.py``, the digests); any other runs numba's own code, since the
+replacements mirror private methods that a release may change without breaking their names."""
 
 
 def _usable() -> bool:
     """numba still has what the replacements are built on (else they are not applied)."""
     tc = targetconfig.TargetConfig
-    return (all(tc.__dict__.get(n) is not None for n in ("values", "__eq__", "__hash__"))
+    return (numba.__version__.startswith(VERIFIED)
+            and all(tc.__dict__.get(n) is not None for n in ("values", "__eq__", "__hash__"))
             and "_values" in getattr(tc, "__slots__", ()) and "get_call_type" not in functions.Function.__dict__
             and "_impl_keys" in _BASE_GET_CALL_TYPE.__code__.co_names)
 

@@ -88,3 +88,11 @@ def test_same_compiled_code_with_the_shortcuts_as_without():
     _assert_numbas_own()
     assert got == want
     assert _ir(quick) == _ir(plain)
+
+
+def test_a_numba_release_not_verified_gets_numbas_own_methods(monkeypatch):
+    monkeypatch.setattr(numba, "__version__", "0.99.0")
+    before = targetconfig.TargetConfig.__dict__["values"]
+    with qc.quick_compile():
+        assert targetconfig.TargetConfig.__dict__["values"] is before
+        assert "get_call_type" not in functions.Function.__dict__
