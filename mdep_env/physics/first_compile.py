@@ -6,7 +6,8 @@ user cache folder; ``NUMBA_CACHE_DIR`` moves it (numba's own setting). A later p
 cache in about a second. :func:`compile_notice` prints one line to stderr when the cache for the
 compiled function it guards is missing or stale (the first run, or a changed source); it looks
 once per process and function (later calls cost a set lookup). While it compiles, Python's cyclic
-garbage collector is paused.
+garbage collector is paused and numba's compiler takes two shortcuts
+(:func:`mdep_env.physics.quick_compile.quick_compile`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from contextlib import contextmanager
 from typing import Any
 
 import numba
+
+from mdep_env.physics.quick_compile import quick_compile
 
 __all__ = ["cache_dir", "compile_notice", "is_cached"]
 
@@ -65,7 +68,8 @@ def compile_notice(func: Any, what: str, about: str):
     paused = gc.isenabled()
     gc.disable()
     try:
-        yield
+        with quick_compile():
+            yield
     finally:
         if paused:
             gc.enable()
