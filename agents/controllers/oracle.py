@@ -29,6 +29,7 @@ import numpy as np
 
 from agents.cache import load_layered, load_user, save_cached, shipped_dir
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
+from agents.controllers.open_loop import schedule_segment
 from agents.controllers.thermostat import FeedbackHeuristic
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
@@ -65,11 +66,9 @@ class ScheduleOracle(PrivilegedPolicy):
 
     def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
         c = self.h.controls(view.obs, info)
-        # the float clock against the edges, as the cached results were computed (issue 25's audit): the
-        # step lookup (agents.controllers.open_loop.schedule_segment) moves cached entries, e.g. MDEP-Delayed-v0 seed
-        # 10061 from 0.07012 at 971 K to 0.06920 at 1004 K; switch with a regeneration of the cache
-        t = float(info["t_s"])
-        i = min(max(int(np.searchsorted(self.edges, t, side="right")) - 1, 0), self.caps.size - 1)
+        # by the decision count, never the float clock against the edges (issue 25): the clock reaches an
+        # edge a few ulps early or late, and the cap of the neighbouring segment would apply
+        i = schedule_segment(self.edges, view.step, self.setup.control_interval_s)
         p = min(c["power_fraction"], float(self.caps[i]))
         self.h.commit(p)
         c = {"power_fraction": p, "cutoff_ratio": c["cutoff_ratio"], "focus_ratio": 1.0}

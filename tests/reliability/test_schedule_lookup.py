@@ -51,3 +51,30 @@ def test_the_nominal_open_loop_uses_the_decision_count():
         for t in _clocks(step):
             view = GroundView(obs=np.zeros(8), t_s=t, step=step)
             assert pol.controls(view)["power_fraction"] == pol.schedule.power[seg], (step, t)
+
+
+class _FullPower:
+    """A stand-in thermostat that always asks for full power, so the oracle's cap alone sets the power."""
+
+    def controls(self, obs, info):
+        return {"power_fraction": 1.0, "cutoff_ratio": 1.0}
+
+    def commit(self, p):
+        pass
+
+
+ORACLE_SEGMENT_OF_STEP = {0: 0, 1: 0, 2: 1, 3: 1, 4: 2, 5: 2, 6: 3, 8: 3, 9: 4, 11: 4, 12: 5, 17: 5, 18: 6, 99: 9}
+
+
+def test_the_oracle_caps_the_power_of_the_segment_the_schedule_means_at_a_clock_a_few_ulps_off():
+    from agents.controllers.oracle import EDGES_S, ScheduleOracle
+
+    caps = [0.05 * (i + 1) for i in range(len(EDGES_S) - 1)]
+    pol = ScheduleOracle(caps)
+    pol.h = _FullPower()
+    pol.setup = SimpleNamespace(control_interval_s=DT, to_action=lambda c: [c["power_fraction"]])
+    for step, seg in ORACLE_SEGMENT_OF_STEP.items():
+        for t in _clocks(step):
+            view = GroundView(obs=np.zeros(8), t_s=t, step=step)
+            got = float(pol.act_privileged(view, {"t_s": t})[0])
+            assert got == np.float32(caps[seg]), (step, t, got, caps[seg])
