@@ -22,6 +22,10 @@ tables) and figures (``DIR/rliable_*_<task>.png`` as rliable draws them, :mod:`a
   difference (per episode, mean over training seeds) against the best non-privileged baseline
   (:func:`agents.stats.paired_difference`). The shipped policy of a task (``agents/policies/<name>``)
   is evaluated as it is, without retraining.
+* Re-scoring (``python -m agents.benchmark --rescore --out DIR [--tasks ...]``): when the oracle
+  entries change, ``DIR/results.json`` is re-scored from its stored per-launch safe scores and the oracle
+  values they were scored against (``_meta.oracle_delta_v``), without running any policy
+  (:func:`rescore_task`); the tables and the figures that depend on the scores are rewritten.
 """
 
 from __future__ import annotations
@@ -43,7 +47,7 @@ from agents.seeds import HELD_OUT_SEED_0
 from agents.stats import iqm_interval, mean_interval, paired_difference
 from mdep_env.safe_io import UnsafeInputError, check_writable_folder, read_json, save_figure_atomic, write_text_atomic
 
-__all__ = ["SHIPPED", "baselines", "evaluate_task", "group_pairings", "main"]
+__all__ = ["SHIPPED", "baselines", "evaluate_task", "group_pairings", "main", "rescore_task"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 SHIPPED = {"MDEP-Delayed-v0": POLICY_DIR / "delayed", "MDEP-Identify-v0": POLICY_DIR / "identify"}
@@ -223,6 +227,31 @@ def _kept_seeds_differ(env_id: str, keep: dict[str, Any] | None, seeds: list[int
             "allowed: the same seeds")
 
 
+def _oracle_row(cache: dict[str, Any], seeds: list[int]) -> dict[str, Any]:
+    """The oracle's row of a task on ``seeds`` from its cache (every seed present)."""
+    return {
+        "privileged": True,
+        "learned": False,
+        "model_based": True,
+        "delta_v_mean": float(np.mean([float(cache[str(s)]["delta_v_over_c"]) for s in seeds])),
+        "violations": 0,
+        "safe_score_mean": 1.0,
+        "episodes": len(seeds),
+        "cpu_s_per_episode": float(np.mean([cache[str(s)].get("cpu_s", math.nan) for s in seeds])),
+        "evals_per_episode": float(np.mean([cache[str(s)]["evals"] for s in seeds])),
+    }
+
+
+def _best_baselines(res: dict[str, Any]) -> dict[str, str | None]:
+    """The best model-free and the best non-privileged baseline of a task's rows (by mean safe score)."""
+    free = {k: v for k, v in res.items() if k != "_meta" and not v["privileged"] and not v["learned"]}
+    best_free = max(
+        (k for k, v in free.items() if not v["model_based"]), key=lambda k: free[k]["safe_score_mean"], default=None
+    )
+    best_any = max(free, key=lambda k: free[k]["safe_score_mean"], default=None)
+    return {"best_model_free_baseline": best_free, "best_non_privileged_baseline": best_any}
+
+
 def evaluate_task(
     env_id: str, seeds: list[int], runs_dir: Path, include: list[str] | None = None, verbose: bool = True,
     keep: dict[str, Any] | None = None,
@@ -246,19 +275,7 @@ def evaluate_task(
     oracle = {}
     for s in seeds:
         oracle[s] = float(oracle_episode(env_id, s, env=env, verbose=verbose)["delta_v_over_c"])
-    cache = load_cache(env_id)
-    res: dict[str, Any] = {}
-    res["oracle"] = {
-        "privileged": True,
-        "learned": False,
-        "model_based": True,
-        "delta_v_mean": float(np.mean([oracle[s] for s in seeds])),
-        "violations": 0,
-        "safe_score_mean": 1.0,
-        "episodes": len(seeds),
-        "cpu_s_per_episode": float(np.mean([cache[str(s)].get("cpu_s", math.nan) for s in seeds])),
-        "evals_per_episode": float(np.mean([cache[str(s)]["evals"] for s in seeds])),
-    }
+    res: dict[str, Any] = {"oracle": _oracle_row(load_cache(env_id), seeds)}
     for name, make in baselines(env_id).items():
         if include and name not in include:
             continue
@@ -271,12 +288,8 @@ def evaluate_task(
     for k, v in (keep or {}).items():
         if k not in res and k != "_meta" and not v.get("learned"):
             res[k] = v
-    free = {k: v for k, v in res.items() if not v["privileged"] and not v["learned"]}
-    best_free = max(
-        (k for k, v in free.items() if not v["model_based"]), key=lambda k: free[k]["safe_score_mean"], default=None
-    )
-    best_any = max(free, key=lambda k: free[k]["safe_score_mean"], default=None)
-    res_meta = {"best_model_free_baseline": best_free, "best_non_privileged_baseline": best_any}
+    res_meta = _best_baselines(res)
+    best_free, best_any = res_meta["best_model_free_baseline"], res_meta["best_non_privileged_baseline"]
 
     # learned policies: every training run, then across seeds
     for group, dirs in _training_runs(runs_dir, env_id).items():
@@ -366,6 +379,67 @@ def _pair_groups(res: dict[str, Any], against: list[str]) -> None:
         for k in [k for k in agg if k.startswith("paired_vs_")]:
             del agg[k]
         agg.update({f"paired_vs_{b}": d for b, d in group_pairings(res, group, against).items()})
+
+
+def _rescaled(scores: list[float], old: np.ndarray, new: np.ndarray, where: str) -> np.ndarray:
+    """Per-launch safe scores against oracle ``old`` moved to oracle ``new``: ``score x old / new``.
+
+    An unchanged oracle value gives the score back bit for bit (``old / new`` is exactly 1); a launch
+    the old oracle scored 0 for want of a safe oracle episode (``old <= 0``) cannot be re-scored.
+    """
+    s = np.asarray(scores, dtype=float)
+    if s.shape != old.shape:
+        raise ValueError(f"{where}: {s.size} per-launch safe scores for {old.size} oracle entries")
+    lost = (old <= 0) & (new > 0)
+    if lost.any():
+        raise ValueError(f"{where}: launch {int(np.argmax(lost))} had no oracle value; re-run the row instead")
+    factor = np.divide(old, new, out=np.zeros_like(old), where=(old > 0) & (new > 0))
+    return s * factor
+
+
+def rescore_task(env_id: str, res: dict[str, Any], cache: dict[str, Any]) -> dict[str, Any]:
+    """A task's results re-scored against the oracle entries of ``cache``, without running any policy.
+
+    Each row's per-launch safe scores (``safe_scores``; an overheated launch stays 0) are moved from the
+    oracle values the row was scored with (``_meta.oracle_delta_v``) to the cache's (:func:`_rescaled`),
+    and everything derived from them recomputed as :func:`evaluate_task` does: the means and their
+    intervals, the learned groups' IQM over training seeds, the best baselines, the paired differences
+    and the oracle's row. Delta v, violations and peaks are the policies' own and stay. With the same
+    oracle the rows come back exactly. Raises ValueError if a row or an oracle entry is missing.
+    """
+    meta = res.get("_meta") or {}
+    if "seeds" not in meta or "oracle_delta_v" not in meta:
+        raise ValueError(f"{env_id}: no _meta.seeds / _meta.oracle_delta_v to re-score from")
+    a, b = meta["seeds"]
+    seeds = list(range(int(a), int(b) + 1))
+    missing = [s for s in seeds if str(s) not in cache]
+    if missing:
+        raise ValueError(f"{env_id}: no oracle entry for seeds {missing[:5]}... (python -m agents.controllers.oracle)")
+    old = np.asarray(meta["oracle_delta_v"], dtype=float)
+    new = np.array([float(cache[str(s)]["delta_v_over_c"]) for s in seeds])
+    out: dict[str, Any] = {}
+    for k, v in res.items():
+        if k == "_meta":
+            continue
+        v = dict(v)
+        if k == "oracle":
+            v = {**v, **_oracle_row(cache, seeds)}
+        elif "safe_scores" in v:
+            safe = _rescaled(v["safe_scores"], old, new, f"{env_id}/{k}")
+            v.update(safe_score_mean=float(safe.mean()), safe_scores=safe.tolist(),
+                     safe_score_interval=mean_interval(safe).as_dict() if safe.size > 1 else None)
+        elif not v.get("aggregate"):
+            raise ValueError(f"{env_id}/{k}: no per-launch safe scores; re-run the row instead")
+        out[k] = v
+    for k, v in out.items():
+        if v.get("learned") and v.get("aggregate"):
+            per_run = [r["safe_score_mean"] for r in _runs_of(out, k) if r.get("aggregate") is False]
+            if per_run:
+                v.update(safe_score_iqm=iqm_interval(per_run).as_dict(), safe_score_mean=float(np.mean(per_run)))
+    best = _best_baselines(out)
+    _pair_groups(out, [x for x in best.values() if x is not None])
+    out["_meta"] = {**meta, **best, "oracle_delta_v": new.tolist()}
+    return out
 
 
 def _fmt_iv(d: dict[str, float] | None) -> str:
@@ -461,6 +535,43 @@ def _oracle_convergence(env_id: str, seeds: list[int], out: Path) -> Path | None
     return p
 
 
+def _read_results(out: Path) -> dict[str, Any]:
+    """``out/results.json``, checked to be a benchmark results file (tasks of rows, each a mapping)."""
+    earlier = read_json(out / "results.json")
+    if not isinstance(earlier, dict) or not all(
+        isinstance(v, dict) and all(isinstance(row, dict) for row in v.values()) for v in earlier.values()
+    ):
+        raise UnsafeInputError(f"{out}/results.json: not a benchmark results file (tasks of rows, each a mapping)")
+    return earlier
+
+
+def _write_results(out: Path, results: dict[str, Any]) -> None:
+    write_text_atomic(out / "results.json", json.dumps(results, indent=1))
+    write_text_atomic(out / "results.md", markdown(results))
+    draw_all(results, out)  # rliable's figures (agents.benchmark_figures)
+
+
+def _rescore_folder(out: Path, tasks: list[str] | None) -> int:
+    """``--rescore``: ``out/results.json`` re-scored against today's oracle entries (:func:`rescore_task`)."""
+    from agents.controllers.oracle import load_cache
+
+    if not (out / "results.json").is_file():
+        raise UnsafeInputError(f"{out}/results.json: no such file to re-score")
+    results = _read_results(out)
+    for t in tasks or list(results):
+        if t not in results:
+            raise UnsafeInputError(f"--tasks: {t} is not in {out}/results.json (it holds {', '.join(results)})")
+        try:
+            results[t] = rescore_task(t, results[t], load_cache(t))
+        except ValueError as exc:
+            raise UnsafeInputError(f"{out}/results.json: {exc}") from None
+        a, b = results[t]["_meta"]["seeds"]
+        _oracle_convergence(t, list(range(a, b + 1)), out)
+    _write_results(out, results)
+    print(f"re-scored {', '.join(tasks or results)} in {out}/results.json against the oracle cache as it is now")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from agents.controllers.learned import use_one_torch_thread
     from mdep_env.cli_errors import ArgumentParser
@@ -481,12 +592,21 @@ def main(argv: list[str] | None = None) -> int:
         help="with --update: also keep these tasks' rows this run does not evaluate (baselines left out by "
         "--policies, learned groups not in --runs); the seeds must be the same",
     )
+    ap.add_argument(
+        "--rescore", action="store_true",
+        help="run no policy: re-score DIR/results.json's rows (of --tasks, 'all': every task it holds) against "
+        "the oracle entries as they are now, from their stored per-launch safe scores (rescore_task)",
+    )
     a = ap.parse_args(argv)
     use_one_torch_thread()
     tasks = list(TASKS) if a.tasks == ["all"] else a.tasks
     for t in tasks:
         if t not in TASKS:
             ap.error(f"--tasks: unknown task {t!r}; allowed 'all' or {', '.join(TASKS)}")
+    if a.rescore:
+        if a.update or a.keep or a.policies:
+            ap.error("--rescore runs no policy: it takes only --out and --tasks")
+        return _rescore_folder(check_writable_folder(Path(a.out)), None if a.tasks == ["all"] else tasks)
     if not 1 <= a.episodes <= 100_000:
         ap.error(f"--episodes = {a.episodes} is out of range; allowed [1, 100000]")
     if a.seed_offset < HELD_OUT_SEED_0:
@@ -497,11 +617,7 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     earlier = {}
     if a.update and (out / "results.json").exists():
-        earlier = read_json(out / "results.json")
-        if not isinstance(earlier, dict) or not all(
-            isinstance(v, dict) and all(isinstance(row, dict) for row in v.values()) for v in earlier.values()
-        ):
-            raise UnsafeInputError(f"{out}/results.json: not a benchmark results file (tasks of rows, each a mapping)")
+        earlier = _read_results(out)
         results = {k: v for k, v in earlier.items() if k not in tasks}
     t0 = time.time()
     for t in tasks:
@@ -514,9 +630,7 @@ def main(argv: list[str] | None = None) -> int:
         results = {k: results[k] for k in TASKS if k in results}  # tables in the tasks' order
         _learning_curves(results[t], t, out)
         _oracle_convergence(t, seeds, out)
-    write_text_atomic(out / "results.json", json.dumps(results, indent=1))
-    write_text_atomic(out / "results.md", markdown(results))
-    draw_all(results, out)  # rliable's figures (agents.benchmark_figures)
+    _write_results(out, results)
     print(markdown(results))
     print(f"wrote {out}/results.json, results.md and the figures ({time.time() - t0:.0f} s)")
     return 0
