@@ -47,7 +47,8 @@ class ScheduleOracle(PrivilegedPolicy):
 
     The thermostat is :class:`agents.controllers.thermostat.FeedbackHeuristic` on the true ``info`` (the
     step's true peak temperature, beta and light time) with set point ``target``; the caps are
-    piecewise constant over :data:`EDGES_S`. All caps at 1 is the thermostat alone; a target of
+    piecewise constant over :data:`EDGES_S`, the segment of a decision found by its control step
+    (:func:`agents.controllers.open_loop.schedule_segment`). All caps at 1 is the thermostat alone; a target of
     1 leaves an open-loop schedule under a safety net. The cut-off is the heuristic's
     (``margin x`` the threshold at the true beta extrapolated over the light time).
     """
