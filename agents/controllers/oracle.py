@@ -29,6 +29,7 @@ import numpy as np
 
 from agents.cache import load_layered, load_user, save_cached, shipped_dir
 from agents.controllers.ground import GroundView, PrivilegedPolicy, run_ground_episode, setup_of
+from agents.controllers.open_loop import schedule_segment
 from agents.controllers.thermostat import FeedbackHeuristic
 
 __all__ = ["CACHE_DIR", "EDGES_S", "ScheduleOracle", "load_cache", "oracle_episode", "solve"]
@@ -46,7 +47,8 @@ class ScheduleOracle(PrivilegedPolicy):
 
     The thermostat is :class:`agents.controllers.thermostat.FeedbackHeuristic` on the true ``info`` (the
     step's true peak temperature, beta and light time) with set point ``target``; the caps are
-    piecewise constant over :data:`EDGES_S`. All caps at 1 is the thermostat alone; a target of
+    piecewise constant over :data:`EDGES_S`, the segment of a decision found by its control step
+    (:func:`agents.controllers.open_loop.schedule_segment`). All caps at 1 is the thermostat alone; a target of
     1 leaves an open-loop schedule under a safety net. The cut-off is the heuristic's
     (``margin x`` the threshold at the true beta extrapolated over the light time).
     """
@@ -65,11 +67,9 @@ class ScheduleOracle(PrivilegedPolicy):
 
     def act_privileged(self, view: GroundView, info: dict[str, Any]) -> np.ndarray:
         c = self.h.controls(view.obs, info)
-        # the float clock against the edges, as the cached results were computed (issue 25's audit): the
-        # step lookup (agents.controllers.open_loop.schedule_segment) moves cached entries, e.g. MDEP-Delayed-v0 seed
-        # 10061 from 0.07012 at 971 K to 0.06920 at 1004 K; switch with a regeneration of the cache
-        t = float(info["t_s"])
-        i = min(max(int(np.searchsorted(self.edges, t, side="right")) - 1, 0), self.caps.size - 1)
+        # by the decision count, never the float clock against the edges (issue 25): the clock reaches an
+        # edge a few ulps early or late, and the cap of the neighbouring segment would apply
+        i = schedule_segment(self.edges, view.step, self.setup.control_interval_s)
         p = min(c["power_fraction"], float(self.caps[i]))
         self.h.commit(p)
         c = {"power_fraction": p, "cutoff_ratio": c["cutoff_ratio"], "focus_ratio": 1.0}
