@@ -49,8 +49,16 @@ __all__ = [
     "run_episode",
     "run_ground_episode",
     "setup_of",
+    "step_at",
 ]
 
+
+
+def step_at(t_s: float, dt_s: float) -> int:
+    """The control step in force at time ``t_s`` (s): ``floor(t / dt)``, a time a few ulps below a grid
+    point counted as the grid point. The clocks reach a grid time a few ulps early or late, depending on
+    where the solver's steps end, and a plain floor then takes the step before (issue 25)."""
+    return math.floor(float(t_s) / float(dt_s) + 1e-9)
 
 
 def cutoff_threshold(beta: float) -> float:

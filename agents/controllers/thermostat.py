@@ -19,12 +19,11 @@ M_DE reaches it: the seen beta extrapolated over ``(t - t_seen) + q/c + dt``.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView, Policy, cutoff_threshold
+from agents.controllers.ground import GroundPolicy, GroundSetup, GroundView, Policy, cutoff_threshold, step_at
 from agents.controllers.tuning import grid_search, load_tuned, save_tuned, tuning_seeds
 
 __all__ = ["CutoffTracker", "FeedbackHeuristic", "PredictiveThermostat", "Thermostat", "limit_rise", "seen_power", "tune"]
@@ -228,7 +227,7 @@ class PredictiveThermostat(GroundPolicy):
         if _telemetry_ready(view, st) and view.T_peak_seen_K > 100.0:
             # the seen step's peak against the model's highest light over that step; the largest
             # of the last few estimates, because the model's echo timing is approximate
-            s0 = st.control_interval_s * math.floor(view.t_seen_s / st.control_interval_s)
+            s0 = st.control_interval_s * step_at(view.t_seen_s, st.control_interval_s)
             pm = float(np.max(self._power(view, np.linspace(s0, s0 + st.control_interval_s, 6), lt, w, None)))
             if pm > 1e-3:
                 self._gs.append((view.T_peak_seen_K**4 - T_BG_K**4) / pm)

@@ -104,7 +104,9 @@ def test_randomised_launch(seed):
 @pytest.mark.parametrize("convention", ["einstein", "seed"])
 def test_full_seed_protocol(convention):
     """t_F = 500 s, 50 GW, exact delay: about 60 components created."""
-    c = seed_comparison(convention, 500.0, 0.2)
+    # r = 0.1: at 0.2 the reference's own step leaves 2.3e-8 of the seed convention's in-flight energy
+    # (the 1e-8 bar); at 0.1 4.5e-11 (docs/verification.md, finding 5)
+    c = seed_comparison(convention, 500.0, 0.1)
     report(f"seed protocol, 500 s, {convention}", c)
     assert c.created_reference > 50
     assert_agree(c, approx_delay=False)

@@ -9,11 +9,14 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import gymnasium as gym
 import numpy as np
 
+import mdep_env  # noqa: F401
 from agents.baselines import OpenLoopSchedule
-from agents.controllers.ground import GroundView
+from agents.controllers.ground import GroundView, setup_of
 from agents.controllers.open_loop import NominalOpenLoop
+from agents.controllers.thermostat import PredictiveThermostat
 
 EDGES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 75.0, 500.0)
 POWER = [0.1 * (i + 1) for i in range(10)]
@@ -78,3 +81,23 @@ def test_the_oracle_caps_the_power_of_the_segment_the_schedule_means_at_a_clock_
             view = GroundView(obs=np.zeros(8), t_s=t, step=step)
             got = float(pol.act_privileged(view, {"t_s": t})[0])
             assert got == np.float32(caps[seg]), (step, t, got, caps[seg])
+
+
+def test_the_predictive_thermostat_calibrates_on_the_seen_step_at_a_clock_a_few_ulps_off():
+    # its gain is the seen step's peak over the model's light in that step: the step is the one the
+    # telemetry's time means, not the one before when MDEP-v0's undelayed clock lands a few ulps low
+    setup = setup_of(gym.make("MDEP-v0"), "MDEP-v0")
+    commands = [(k * DT, {"power_fraction": 0.5, "cutoff_ratio": 0.51}) for k in range(4)]
+    for step in (3, 20):
+        starts = set()
+        for t in _clocks(step):
+            pol = PredictiveThermostat()
+            pol.reset(setup)
+            seen = []
+            real = pol._power
+            pol._power = lambda view, times, *a, seen=seen, real=real: seen.append(float(times[0])) or real(view, times, *a)
+            view = GroundView(obs=np.zeros(20), t_s=t, step=step, commands=commands, T_peak_seen_K=900.0,
+                              T_seen_K=900.0, t_seen_s=t, light_time_seen_s=1e-3, beta_seen=0.01)
+            pol.controls(view)
+            starts.add(seen[0])
+        assert starts == {step * DT}
