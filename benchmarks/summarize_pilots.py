@@ -11,7 +11,8 @@ and every 8th update of
 launches overheated) plus the evaluation callback's means.
 
 ``--heldout BENCH/results.json --group NAME``: a learned group of the benchmark's held-out results against a
-baseline (``--against``, default the thermostat) in raw safe Delta v/c (the safe score times the oracle's
+baseline or another learned group (``--against``, default the thermostat; from ``--against-heldout FILE`` when
+given, on the same launches) in raw safe Delta v/c (the safe score times the oracle's
 Delta v/c of the launch: 0 for an overheated launch), paired per launch (the mean over the group's seeds),
 and the mean safe score on the launches with a below- and an above-median oracle Delta v (hot and cool
 sails), printed as one JSON line; the runs are then optional.
@@ -166,23 +167,39 @@ def figure(runs: list[Path], path: Path) -> Path:
     return path
 
 
-def heldout_split(results: Path, group: str, against: str = "thermostat", task: str = "MDEP-Delayed-v0") -> dict:
-    """The ``--heldout`` figures of a group (see the module docstring) from a benchmark results.json."""
+def _per_launch(res: dict, name: str) -> np.ndarray | None:
+    """A row's per-launch safe scores: a learned group's mean over its runs, else the row's own."""
+    runs = [k for k in res if k.startswith(f"{name}/")]
+    if runs:
+        return np.mean([res[k]["safe_scores"] for k in runs], axis=0)
+    return np.array(res[name]["safe_scores"]) if "safe_scores" in res.get(name, {}) else None
+
+
+def heldout_split(results: Path, group: str, against: str = "thermostat", task: str = "MDEP-Delayed-v0",
+                  against_results: Path | None = None) -> dict:
+    """The ``--heldout`` figures of a group (see the module docstring) from a benchmark results.json.
+
+    ``against`` is a row of ``against_results`` (default: the same file), a baseline or a learned group
+    (its per-launch mean over its runs); the two files must hold the same launches and oracle.
+    """
     from agents.stats import paired_difference
 
     res = json.loads(results.read_text())[task]
+    other = json.loads(against_results.read_text())[task] if against_results else res
     oracle = np.array(res["_meta"]["oracle_delta_v"])
-    runs = [k for k in res if k.startswith(f"{group}/")]
-    if not runs or against not in res:
+    if other["_meta"].get("seeds") != res["_meta"].get("seeds") or other["_meta"]["oracle_delta_v"] != list(oracle):
+        raise ValueError(f"{against_results}: not the launches and oracle of {results}")
+    score, ref = _per_launch(res, group), _per_launch(other, against)
+    if score is None or not any(k.startswith(f"{group}/") for k in res) or ref is None:
         raise ValueError(f"{results}: no runs of {group!r} or no row {against!r} for {task}")
-    score = np.mean([res[k]["safe_scores"] for k in runs], axis=0)
-    ref = np.array(res[against]["safe_scores"])
     diff, wins = paired_difference(score * oracle, ref * oracle)
     hot = oracle < np.median(oracle)
     return {
-        "group": group, "against": against, "seeds": len(runs), "launches": len(oracle),
+        "group": group, "against": against, "seeds": sum(k.startswith(f"{group}/") for k in res),
+        "launches": len(oracle),
         "safe_delta_v": float(np.mean(score * oracle)), f"{against}_safe_delta_v": float(np.mean(ref * oracle)),
         "paired_safe_delta_v": diff.as_dict(), "better_fraction": wins,
+        "paired_safe_score": paired_difference(score, ref)[0].as_dict(),
         "safe_score_hot_half": float(score[hot].mean()), f"{against}_hot_half": float(ref[hot].mean()),
         "safe_score_cool_half": float(score[~hot].mean()), f"{against}_cool_half": float(ref[~hot].mean()),
     }
@@ -195,11 +212,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--figure", default=None, help="also draw the learning curves across seeds (PNG)")
     ap.add_argument("--heldout", default=None, help="a benchmark results.json (with --group)")
     ap.add_argument("--group", default=None, help="a learned group of --heldout")
-    ap.add_argument("--against", default="thermostat", help="the baseline row of --heldout")
+    ap.add_argument("--against", default="thermostat", help="the row of --heldout (a baseline or a learned group)")
+    ap.add_argument("--against-heldout", default=None, help="read --against from this results.json (same launches)")
     a = ap.parse_args(argv)
     if a.heldout:
         try:
-            print(json.dumps(heldout_split(Path(a.heldout), a.group or "", a.against)))
+            other = Path(a.against_heldout) if a.against_heldout else None
+            print(json.dumps(heldout_split(Path(a.heldout), a.group or "", a.against, against_results=other)))
         except (OSError, KeyError, ValueError) as exc:
             print(f"summarize_pilots: error: {exc}", file=sys.stderr)
             return 2
