@@ -307,6 +307,11 @@ def train(
     # 1. settings: the config, with the call's overrides, checked before anything is written
     st = _settings(config, env_id, seed, n_timesteps, vec_env, checkpoint_minutes, max_minutes, progress, progress_bar)
     # 2. resume: the checkpoint, its statistics and its run's evaluations, read before anything is written
+    if st.agent["resumed_from"] is not None and resume is None:
+        raise ConfigError(
+            f"{config}: agents.resumed_from = {st.agent['resumed_from']!r}: the config of a resumed run; "
+            "continue it with --resume, or set the key to null to train it afresh"
+        )
     res = _resume_point(resume, st)
     run_dir = _run_folder(out, res, config)
     check_writable_folder(run_dir)

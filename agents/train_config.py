@@ -68,6 +68,9 @@ AGENT_DEFAULTS: dict[str, Any] = {
     "checkpoint_freq": 100000,  # env steps
     "checkpoint_minutes": 10.0,  # wall time between checkpoints (None: by steps only)
     "device": "cpu",
+    # what agents.train writes into a run folder's config.yaml: the checkpoint the run was resumed from
+    # (null for a fresh run), so that the file trains again as it is; a path here needs --resume
+    "resumed_from": None,
 }
 VEC_ENVS = ("auto", "batched", "dummy", "subproc", "mdep")
 DEVICES = ("cpu", "cuda", "auto")
@@ -112,6 +115,9 @@ def _check_agent(agent: dict[str, Any], src: str, folder_algo: str | None = None
         a["checkpoint_minutes"] = float(cm)
     if a["vec_env"] not in VEC_ENVS:
         raise ConfigError(f"{src}: agents.vec_env = {a['vec_env']!r} is invalid; allowed {', '.join(VEC_ENVS)}")
+    rf = a["resumed_from"]
+    if rf is not None and (not isinstance(rf, str) or not 0 < len(rf) <= 4096):
+        raise ConfigError(f"{src}: agents.resumed_from = {str(rf)[:40]!r} must be a checkpoint path or null")
     if a["device"] not in DEVICES:
         raise ConfigError(f"{src}: agents.device = {a['device']!r} is invalid; allowed {', '.join(DEVICES)}")
     return a

@@ -46,6 +46,16 @@ def test_resume_from_checkpoint(smoke_run, tmp_path):
     assert meta["timesteps"] >= 3000 and meta["resumed_from"] == str(ckpt)
 
 
+def test_a_run_folders_config_trains_again_and_a_resumed_ones_needs_resume(smoke_run, tmp_path):
+    from agents.train_config import ConfigError
+
+    assert load_config(smoke_run / "config.yaml")[2]["resumed_from"] is None  # the file a run wrote loads as it is
+    ckpt = sorted((smoke_run / "checkpoints").glob("rl_model_*_steps.zip"))[0]
+    resumed = train(SMOKE, out=tmp_path / "resumed", resume=ckpt, n_timesteps=3000, progress_bar=False, verbose=0)
+    with pytest.raises(ConfigError, match="agents.resumed_from = .*continue it with --resume"):
+        train(resumed / "config.yaml", out=tmp_path / "again", progress_bar=False, verbose=0)
+
+
 def test_loaded_policy_reproduces_the_training_wrapper(smoke_run, short_kwargs):
     """PPOPolicy on a plain env == the model acting through the training wrapper."""
     from agents.common import StructuredActionWrapper
