@@ -56,6 +56,22 @@ def test_a_run_folders_config_trains_again_and_a_resumed_ones_needs_resume(smoke
         train(resumed / "config.yaml", out=tmp_path / "again", progress_bar=False, verbose=0)
 
 
+def test_a_resume_already_at_its_total_is_refused_before_anything_is_written(smoke_run):
+    import json
+
+    from agents.train_config import ConfigError
+
+    before = {f: (smoke_run / f).read_bytes() for f in ("meta.json", "config.yaml", "model.zip")}
+    done = json.loads(before["meta.json"])["timesteps"]
+    with pytest.raises(ConfigError, match=f"at {done} env steps, already at or past the total of {done}"):
+        train(SMOKE, out=smoke_run, resume=smoke_run / "model.zip", n_timesteps=done, progress_bar=False, verbose=0)
+    ckpt = sorted((smoke_run / "checkpoints").glob("rl_model_*_steps.zip"))[0]
+    n = int(ckpt.stem.split("_")[2])
+    with pytest.raises(ConfigError, match="already at or past"):
+        train(SMOKE, out=smoke_run, resume=ckpt, n_timesteps=n, progress_bar=False, verbose=0)
+    assert {f: (smoke_run / f).read_bytes() for f in before} == before
+
+
 def test_loaded_policy_reproduces_the_training_wrapper(smoke_run, short_kwargs):
     """PPOPolicy on a plain env == the model acting through the training wrapper."""
     from agents.common import StructuredActionWrapper
