@@ -34,7 +34,9 @@ __all__ = [
     "RUN_ARTIFACTS",
     "RunFolderError",
     "RunLock",
+    "CHECKPOINT_NAME",
     "checkpoint_stats",
+    "checkpoint_steps",
     "clear_previous_run",
     "plot_learning_curve",
     "previous_run",
@@ -268,9 +270,30 @@ def progress_csv_format(path: Path, append: bool):
     return fmt
 
 
+CHECKPOINT_NAME = re.compile(r"(.*)_(\d+)_steps\.zip$")
+"""A step checkpoint's file name (SB3's ``CheckpointCallback``: ``rl_model_<n>_steps.zip``)."""
+
+
+def checkpoint_steps(ckpt: Path) -> int | None:
+    """The env steps a checkpoint holds where its name or its run's meta.json says so, without loading it:
+    ``rl_model_<n>_steps.zip``, or a run's ``model.zip`` with the timesteps its meta.json recorded."""
+    m = CHECKPOINT_NAME.search(ckpt.name)
+    if m:
+        return int(m.group(2))
+    meta = run_of_checkpoint(ckpt) / "meta.json"
+    if ckpt.name != "model.zip" or not meta.exists():
+        return None
+    try:
+        data = read_json(meta)
+    except (UnsafeInputError, OSError):
+        return None
+    t = data.get("timesteps") if isinstance(data, dict) else None
+    return t if isinstance(t, int) and not isinstance(t, bool) else None
+
+
 def checkpoint_stats(ckpt: Path) -> Path:
     """The normalisation statistics saved with a model zip (``rl_model_<n>_steps.zip``, ``model.zip``...)."""
-    m = re.search(r"(.*)_(\d+)_steps\.zip$", ckpt.name)
+    m = CHECKPOINT_NAME.search(ckpt.name)
     if m:
         npz = ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.npz")
     elif ckpt.name == "best_model.zip":

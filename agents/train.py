@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import copy
 import os
-import re
 import sys
 import time
 from collections.abc import Callable
@@ -58,6 +57,7 @@ from agents.run_folder import (
     RunFolderError,
     RunLock,
     checkpoint_stats,
+    checkpoint_steps,
     clear_previous_run,
     copy_history,
     latest_model,
@@ -466,7 +466,7 @@ def _resume_point(resume: str | Path | None, st: _Settings) -> _Resume | None:
     ckpt = Path(resume)
     if not ckpt.is_file():
         raise FileNotFoundError(f"--resume {ckpt}: no such checkpoint file")
-    done = _checkpoint_steps(ckpt)
+    done = checkpoint_steps(ckpt)
     if done is not None and done >= st.total:
         raise ConfigError(
             f"--resume {ckpt}: the checkpoint is at {done} env steps, already at or past the total of {st.total} "
@@ -475,16 +475,6 @@ def _resume_point(resume: str | Path | None, st: _Settings) -> _Resume | None:
     stats_path = checkpoint_stats(ckpt) if st.normalize is not None else None
     history = read_evaluations(run_of_checkpoint(ckpt) / "evaluations.npz")
     return _Resume(ckpt, stats_path, history)
-
-
-def _checkpoint_steps(ckpt: Path) -> int | None:
-    """The env steps a checkpoint holds, where its name or its run's meta.json says so without loading it:
-    ``rl_model_<N>_steps.zip``, or the run's ``model.zip`` with the timesteps meta.json recorded."""
-    m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", ckpt.name)
-    if m:
-        return int(m.group(1))
-    t = _read_meta(run_of_checkpoint(ckpt)).get("timesteps") if ckpt.name == "model.zip" else None
-    return int(t) if isinstance(t, int) and not isinstance(t, bool) else None
 
 
 def _run_folder(out: str | Path | None, res: _Resume | None, config: str | Path | dict[str, Any]) -> Path:

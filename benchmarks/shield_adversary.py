@@ -67,9 +67,9 @@ def _seed_range(text: str, flag: str, lo_ok: int, hi_ok: int) -> range:
     try:
         lo, hi = (int(x) for x in text.split("-"))
     except ValueError:
-        raise SystemExit(f"error: {flag} {text!r}: want A-B") from None
+        raise ValueError(f"error: {flag} {text!r}: want A-B") from None
     if not lo_ok <= lo <= hi < hi_ok:
-        raise SystemExit(f"error: {flag} {text}: allowed {lo_ok}-{hi_ok - 1}")
+        raise ValueError(f"error: {flag} {text}: allowed {lo_ok}-{hi_ok - 1}")
     return range(lo, hi + 1)
 
 
@@ -78,7 +78,7 @@ def _run_rows(env: gym.Env, run: str, seeds: range) -> dict:
     for optics in OPTICS:
         pol = LearnedPolicy(run)
         if pol.shield is None:
-            raise SystemExit(f"error: --run {run}: not trained behind agents.wrappers.GroundShield")
+            raise ValueError(f"error: --run {run}: not trained behind agents.wrappers.GroundShield")
         pol.shield = ShieldCore(**{**pol.shield.kwargs, "optics": optics})
         rows[f"run/{optics}"] = _row([run_ground_episode(env, pol, s, TASK) for s in seeds])
         print(f"{'run':24s} {optics:5s}", json.dumps(rows[f"run/{optics}"]), flush=True)
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         seeds = _seed_range(args.seeds, "--seeds", 0, SELECTION_SEED_0)
         run_seeds = _seed_range(args.run_seeds, "--run-seeds", 0, HELD_OUT_SEED_0)
-    except SystemExit as e:
+    except ValueError as e:
         print(e, file=sys.stderr)
         return 2
     if not 0 <= args.switch <= 10_000:
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.run:
         try:
             out["rows"].update(_run_rows(env, args.run, run_seeds))
-        except SystemExit as e:
+        except ValueError as e:
             print(e, file=sys.stderr)
             return 2
         out["run"], out["run_seeds"] = args.run, [run_seeds[0], run_seeds[-1]]

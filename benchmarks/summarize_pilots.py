@@ -189,14 +189,14 @@ def heldout_split(results: Path, group: str, against: str = "thermostat", task: 
     oracle = np.array(res["_meta"]["oracle_delta_v"])
     if other["_meta"].get("seeds") != res["_meta"].get("seeds") or other["_meta"]["oracle_delta_v"] != list(oracle):
         raise ValueError(f"{against_results}: not the launches and oracle of {results}")
+    seeds = sum(k.startswith(f"{group}/") for k in res)
     score, ref = _per_launch(res, group), _per_launch(other, against)
-    if score is None or not any(k.startswith(f"{group}/") for k in res) or ref is None:
+    if not seeds or ref is None:
         raise ValueError(f"{results}: no runs of {group!r} or no row {against!r} for {task}")
     diff, wins = paired_difference(score * oracle, ref * oracle)
     hot = oracle < np.median(oracle)
     return {
-        "group": group, "against": against, "seeds": sum(k.startswith(f"{group}/") for k in res),
-        "launches": len(oracle),
+        "group": group, "against": against, "seeds": seeds, "launches": len(oracle),
         "safe_delta_v": float(np.mean(score * oracle)), f"{against}_safe_delta_v": float(np.mean(ref * oracle)),
         "paired_safe_delta_v": diff.as_dict(), "better_fraction": wins,
         "paired_safe_score": paired_difference(score, ref)[0].as_dict(),
